@@ -1,0 +1,50 @@
+cmake_minimum_required(VERSION 3.25)
+project(swarmfield VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(SWARM_WERROR "Treat warnings as errors" OFF)
+option(SWARM_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(SWARM_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(SWARM_BUILD_BENCHMARKS "Build the benchmarks (Google Benchmark)" ON)
+
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+# Warnings for our own targets only (not for system headers).
+add_library(swarm_warnings INTERFACE)
+target_compile_options(swarm_warnings INTERFACE -Wall -Wextra -Wpedantic
+  $<$<BOOL:${SWARM_WERROR}>:-Werror>)
+if(SWARM_SANITIZE)
+  target_compile_options(swarm_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
+    -fno-sanitize-recover=undefined)
+  target_link_options(swarm_warnings INTERFACE -fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(box2d 2.4 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
+find_package(ZLIB REQUIRED)
+find_package(Threads REQUIRED)
+
+add_subdirectory(common)
+add_subdirectory(control)
+add_subdirectory(engine)
+add_subdirectory(render)
+add_subdirectory(scenarios)
+
+if(SWARM_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  add_subdirectory(tests)
+endif()

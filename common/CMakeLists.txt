@@ -1,0 +1,3 @@
+add_library(swarm_common INTERFACE)
+target_include_directories(swarm_common INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(swarm_common INTERFACE Eigen3::Eigen)

@@ -1,0 +1,11 @@
+# Pure math: links Eigen (through swarm_common) and nothing else.
+add_library(swarm_control
+  grid.cpp
+  kde.cpp
+  target.cpp
+  feedback_field.cpp
+  pd_tracker.cpp
+)
+target_include_directories(swarm_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(swarm_control PUBLIC swarm_common PRIVATE swarm_warnings PkgConfig::STB)

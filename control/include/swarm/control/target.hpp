@@ -1,0 +1,35 @@
+// Target densities p_star from a spec string.
+//   uniform | two-blobs | ring | <other built-ins> | image:PATH | text:WORD
+// The same grammar describes initial distributions.
+#pragma once
+
+#include <swarm/common/types.hpp>
+#include <swarm/control/grid.hpp>
+
+#include <string>
+#include <vector>
+
+namespace swarm::control {
+
+struct TargetOptions {
+  double smoothing_m = 0.02;      // Gaussian blur std applied to every target (0 = none)
+  double floor_fraction = 0.01;   // floor = floor_fraction / arena area (m^-2)
+  std::string font_path;          // TrueType font for text: (empty = the installed default)
+};
+
+// Cells that lie inside an obstacle (1) or free (0); size ny x nx, or empty for none.
+using CellMask = Eigen::Matrix<unsigned char, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// Builds the raw shape, smooths it, floors it, sets masked cells to the floor, and
+// normalises to mass 1 on the grid. Throws InputError for an unknown spec (listing the known
+// ones), a missing/corrupt/all-black/oversized image, an empty word, or no mass left after masking.
+GridField makeTargetDensity(const std::string& spec, const Grid& grid, const CellMask& obstacle_mask,
+                            const TargetOptions& options);
+
+// The names of the built-in shapes, for help texts and error messages.
+std::vector<std::string> builtinTargetNames();
+
+// The default font the install script provides.
+std::string defaultFontPath();
+
+}  // namespace swarm::control

@@ -1,0 +1,10 @@
+# The only target that links Box2D. Its public headers never name Box2D types.
+add_library(swarm_engine
+  world_description.cpp
+  placement.cpp
+  world.cpp
+  point_world.cpp
+)
+target_include_directories(swarm_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(swarm_engine PUBLIC swarm_common PRIVATE swarm_warnings box2d::box2d)

@@ -1,0 +1,74 @@
+// The physical world: disc robots in a walled arena with static obstacles, stepped by Box2D.
+// Box2D is an implementation detail: nothing in this header names it, and every value is in
+// scenario units. Internally lengths are scaled so a typical robot radius is about 0.5 Box2D units.
+#pragma once
+
+#include <swarm/common/rng.hpp>
+#include <swarm/engine/world_description.hpp>
+
+#include <cstdint>
+#include <memory>
+
+namespace swarm::engine {
+
+struct ContactStats {
+  int touching_pairs = 0;            // robot-robot and robot-static contacts that touch
+  double max_penetration_m = 0.0;    // largest overlap depth over all touching contacts
+};
+
+class World {
+ public:
+  // Validates the description and the positions (throws InputError), builds the bodies.
+  World(const WorldDescription& description, const PointArray& initial_positions_m,
+        std::uint64_t noise_seed);
+  ~World();
+  World(const World&) = delete;
+  World& operator=(const World&) = delete;
+
+  int robotCount() const;
+  const WorldDescription& description() const;
+
+  // Advances substeps physics steps of substep_s each. forces_N (N x 2) is held constant over
+  // them; actuator noise is drawn fresh every substep. Positions, velocities and contact stats
+  // are refreshed afterwards, in bulk.
+  void step(const PointArray& forces_N, double substep_s, int substeps);
+
+  const PointArray& positions() const;    // m
+  const PointArray& velocities() const;   // m/s
+  const ContactStats& contacts() const;
+
+  // A robot that fails becomes a static obstacle where it stands (force and noise ignored).
+  void freezeRobot(int index);
+  bool isFrozen(int index) const;
+
+  // Largest speed (m/s) at which one substep of substep_s stays inside Box2D's per-step
+  // translation limit, given the internal scale.
+  double maxSafeSpeed(double substep_s) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// The paper's own model, for the `ideal` physics mode: point robots,
+// X += v dt + sqrt(2 sigma dt) N(0, I), reflecting walls. Obstacles are ignored.
+class PointWorld {
+ public:
+  PointWorld(const Arena& arena, const PointArray& initial_positions_m, double sigma_m2_per_s,
+             std::uint64_t noise_seed);
+
+  int robotCount() const { return static_cast<int>(positions_.rows()); }
+  void step(const PointArray& velocities_m_per_s, double dt_s);
+  const PointArray& positions() const { return positions_; }
+  // The commanded velocity of the last step (point robots have no inertia).
+  const PointArray& velocities() const { return velocities_; }
+
+ private:
+  Arena arena_;
+  double sigma_m2_per_s_;
+  Rng rng_;
+  PointArray positions_;
+  PointArray velocities_;
+};
+
+}  // namespace swarm::engine

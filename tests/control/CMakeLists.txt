@@ -1,0 +1,3 @@
+swarm_add_test_suite(control_tests
+  SOURCES grid_test.cpp kde_test.cpp target_test.cpp feedback_field_test.cpp pd_tracker_test.cpp
+  LIBS swarm_control)
