@@ -1,0 +1,56 @@
+// The common scenario executable: one command line for every scenario, the run loop with its
+// outputs, and clean handling of bad input and interrupts.
+#pragma once
+
+#include <swarm/engine/world_description.hpp>
+#include <swarm/scenario/config.hpp>
+#include <swarm/scenario/simulation.hpp>
+
+#include <atomic>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace swarm::scenario {
+
+struct ScenarioDefinition {
+  std::string name;         // executable name and default output directory out/<name>
+  std::string description;  // one line for --help
+  std::function<void(ScenarioConfig&)> set_defaults;  // scenario defaults, before file and flags
+  std::function<std::vector<engine::Obstacle>(const ScenarioConfig&)> make_obstacles;
+};
+
+// Exit codes of every scenario executable.
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitRuntimeError = 1;
+inline constexpr int kExitBadInput = 2;
+inline constexpr int kExitSigint = 130;
+inline constexpr int kExitSigterm = 143;
+
+struct ParsedCommandLine {
+  ScenarioConfig config;
+  bool exit_now = false;  // --help or --print-config handled
+  int exit_code = kExitOk;
+  std::string printed;    // text for stdout when exit_now
+};
+
+// Defaults -> --config file -> flags -> --set (in order). Throws InputError for unknown flags,
+// keys or values out of range, naming them and the allowed range.
+ParsedCommandLine parseCommandLine(const ScenarioDefinition& definition, int argc, const char* const* argv);
+
+struct RunResult {
+  bool interrupted = false;
+  int signal_number = 0;
+  double wall_seconds = 0.0;
+  std::string output_directory;
+};
+
+// Runs a configured scenario to completion or until *stop_signal becomes non-zero (checked
+// once per control period), writing every output. Throws InputError or std::runtime_error.
+RunResult runScenario(const ScenarioDefinition& definition, const ScenarioConfig& config,
+                      const std::atomic<int>* stop_signal);
+
+// main() of a scenario executable: parses, runs, reports errors, returns the exit code.
+int runScenarioMain(const ScenarioDefinition& definition, int argc, char** argv);
+
+}  // namespace swarm::scenario

@@ -1,0 +1,191 @@
+#include <swarm/scenario/outputs.hpp>
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <stdexcept>
+#include <unistd.h>
+
+namespace swarm::scenario {
+namespace {
+
+std::runtime_error ioError(const std::string& what, const std::string& path) {
+  return std::runtime_error(what + " '" + path + "': " + std::strerror(errno));
+}
+
+}  // namespace
+
+void makeWritableDirectory(const std::string& path) {
+  std::error_code ec;
+  std::filesystem::create_directories(path, ec);
+  if (ec) throw std::runtime_error("cannot create output directory '" + path + "': " + ec.message());
+  if (::access(path.c_str(), W_OK) != 0) throw ioError("output directory is not writable:", path);
+}
+
+void writeFileAtomically(const std::string& path, const std::string& contents) {
+  const std::string temporary = path + ".tmp";
+  std::FILE* file = std::fopen(temporary.c_str(), "wb");
+  if (file == nullptr) throw ioError("cannot write", temporary);
+  const bool written = std::fwrite(contents.data(), 1, contents.size(), file) == contents.size();
+  const bool flushed = std::fflush(file) == 0 && ::fsync(::fileno(file)) == 0;
+  const bool closed = std::fclose(file) == 0;
+  if (!written || !flushed || !closed) {
+    std::remove(temporary.c_str());
+    throw ioError("write failed (disk full?) for", path);
+  }
+  if (std::rename(temporary.c_str(), path.c_str()) != 0) throw ioError("cannot rename into", path);
+}
+
+CheckedFile::CheckedFile(const std::string& path) : path_(path) {
+  file_ = std::fopen(path.c_str(), "wb");
+  if (file_ == nullptr) throw ioError("cannot write", path);
+}
+
+CheckedFile::~CheckedFile() {
+  if (file_ != nullptr) std::fclose(file_);
+}
+
+CheckedFile& CheckedFile::operator=(CheckedFile&& other) noexcept {
+  if (this != &other) {
+    if (file_ != nullptr) std::fclose(file_);
+    file_ = std::exchange(other.file_, nullptr);
+    path_ = std::move(other.path_);
+  }
+  return *this;
+}
+
+void CheckedFile::write(const char* data, std::size_t size) {
+  if (std::fwrite(data, 1, size, file_) != size) throw ioError("write failed (disk full?) for", path_);
+}
+
+void CheckedFile::writeAt(long offset, const char* data, std::size_t size) {
+  const long end = std::ftell(file_);
+  if (std::fseek(file_, offset, SEEK_SET) != 0) throw ioError("seek failed in", path_);
+  write(data, size);
+  if (std::fseek(file_, end, SEEK_SET) != 0) throw ioError("seek failed in", path_);
+}
+
+void CheckedFile::flush() {
+  if (file_ != nullptr && std::fflush(file_) != 0) throw ioError("write failed (disk full?) for", path_);
+}
+
+void CheckedFile::close() {
+  if (file_ == nullptr) return;
+  std::FILE* file = std::exchange(file_, nullptr);
+  const bool ok = std::fflush(file) == 0;
+  if (std::fclose(file) != 0 || !ok) throw ioError("write failed (disk full?) for", path_);
+}
+
+namespace {
+constexpr std::size_t kNpyHeaderBytes = 128;  // magic + header, padded; fixed so it can be rewritten
+
+std::string npyHeader(const std::string& shape) {
+  std::string dict = "{'descr': '<f8', 'fortran_order': False, 'shape': (" + shape + "), }";
+  std::string header = std::string("\x93NUMPY\x01\x00", 8);
+  const std::size_t body = kNpyHeaderBytes - header.size() - 2;
+  dict.resize(body - 1, ' ');
+  dict += '\n';
+  const auto length = static_cast<std::uint16_t>(body);
+  header += static_cast<char>(length & 0xff);
+  header += static_cast<char>(length >> 8);
+  return header + dict;
+}
+}  // namespace
+
+NpyStackWriter::NpyStackWriter(const std::string& path, int ny, int nx) : file_(path), ny_(ny), nx_(nx) {
+  writeHeader();
+}
+
+void NpyStackWriter::writeHeader() {
+  const std::string header =
+      npyHeader(std::to_string(count_) + ", " + std::to_string(ny_) + ", " + std::to_string(nx_));
+  if (count_ == 0) file_.write(header);
+  else file_.writeAt(0, header.data(), header.size());
+}
+
+void NpyStackWriter::append(const GridField& grid) {
+  // GridField is row-major (row 0 = smallest y), so its memory is already C order.
+  file_.write(reinterpret_cast<const char*>(grid.data()), sizeof(double) * static_cast<std::size_t>(grid.size()));
+  ++count_;
+}
+
+void NpyStackWriter::flush() {
+  if (!file_.isOpen()) return;
+  if (count_ > 0) writeHeader();
+  file_.flush();
+}
+
+void NpyStackWriter::close() {
+  if (!file_.isOpen()) return;
+  flush();
+  file_.close();
+}
+
+void writeNpyVector(const std::string& path, const std::vector<double>& values) {
+  std::string contents = npyHeader(std::to_string(values.size()) + ",");
+  contents.append(reinterpret_cast<const char*>(values.data()), sizeof(double) * values.size());
+  writeFileAtomically(path, contents);
+}
+
+std::string jsonNumber(double value) {
+  if (!std::isfinite(value)) return "null";
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "%.17g", value);
+  for (int precision = 1; precision < 17; ++precision) {
+    char shorter[64];
+    std::snprintf(shorter, sizeof shorter, "%.*g", precision, value);
+    if (std::strtod(shorter, nullptr) == value) return shorter;
+  }
+  return buffer;
+}
+
+std::string jsonString(const std::string& text) {
+  std::string out = "\"";
+  for (unsigned char c : text) {
+    switch (c) {
+      case '"': out += "\\\""; break;
+      case '\\': out += "\\\\"; break;
+      case '\n': out += "\\n"; break;
+      case '\t': out += "\\t"; break;
+      default:
+        if (c < 0x20) {
+          char buffer[8];
+          std::snprintf(buffer, sizeof buffer, "\\u%04x", c);
+          out += buffer;
+        } else {
+          out += static_cast<char>(c);
+        }
+    }
+  }
+  return out + "\"";
+}
+
+JsonObject& JsonObject::add(const std::string& key, double value) { return addRaw(key, jsonNumber(value)); }
+JsonObject& JsonObject::add(const std::string& key, std::int64_t value) { return addRaw(key, std::to_string(value)); }
+JsonObject& JsonObject::add(const std::string& key, bool value) { return addRaw(key, value ? "true" : "false"); }
+JsonObject& JsonObject::add(const std::string& key, const std::string& value) { return addRaw(key, jsonString(value)); }
+JsonObject& JsonObject::add(const std::string& key, const JsonObject& value) { return addRaw(key, value.str()); }
+
+JsonObject& JsonObject::addRaw(const std::string& key, const std::string& json) {
+  members_.emplace_back(key, json);
+  return *this;
+}
+
+std::string JsonObject::str(int indent) const {
+  const std::string pad(static_cast<std::size_t>(indent) + 2, ' ');
+  std::string out = "{\n";
+  for (std::size_t i = 0; i < members_.size(); ++i) {
+    std::string value = members_[i].second;
+    // Re-indent nested objects.
+    std::string nested;
+    for (char c : value) {
+      nested += c;
+      if (c == '\n') nested += pad;
+    }
+    out += pad + jsonString(members_[i].first) + ": " + nested + (i + 1 < members_.size() ? ",\n" : "\n");
+  }
+  return out + std::string(static_cast<std::size_t>(indent), ' ') + "}";
+}
+
+}  // namespace swarm::scenario

@@ -1,0 +1,190 @@
+#include <swarm/scenario/simulation.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+namespace swarm::scenario {
+namespace {
+
+ScenarioConfig shortRun(PhysicsMode physics) {
+  ScenarioConfig c;
+  c.physics = physics;
+  c.quiet = true;
+  return c;
+}
+
+// Least-squares slope of log(y) against t.
+double logSlope(const std::vector<double>& t, const std::vector<double>& y) {
+  double st = 0, sy = 0, stt = 0, sty = 0;
+  const double n = static_cast<double>(t.size());
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    const double ly = std::log(y[i]);
+    st += t[i];
+    sy += ly;
+    stt += t[i] * t[i];
+    sty += t[i] * ly;
+  }
+  return (n * sty - st * sy) / (n * stt - st * st);
+}
+
+// Theorem 2: with the exact density the error obeys a heat equation with diffusivity alpha, so a
+// deviation from uniform that is one Neumann eigenmode, cos(pi x), decays at alpha * pi^2.
+// Ideal mode with N = 40,000 makes the estimated density close to exact. Two measurements:
+//  - the projection of p_hat - p_star on the mode: KDE noise averages out over the whole grid
+//    (std ~ 1/sqrt(N) ~ 0.005 against an amplitude that starts at 0.5), so 5% is justified;
+//  - the L2 error, with the KDE noise floor (measured in an open-loop uniform run of the same
+//    N) removed in quadrature; over a window where the signal stays >= 3x the floor, 10%.
+TEST(Theory, SingleEigenmodeDecaysAtAlphaTimesLambda1) {
+  ScenarioConfig c = shortRun(PhysicsMode::Ideal);
+  c.robots = 40000;
+  c.target = "cosine:1,0,0.5";
+  c.target_smoothing_m = 0.0;
+  c.max_speed_m_per_s = std::numeric_limits<double>::infinity();
+  c.duration_s = 4.0;
+
+  // Noise floor: uniform swarm, uniform target, no control.
+  ScenarioConfig null_config = c;
+  null_config.target = "uniform";
+  null_config.controller = ControllerMode::None;
+  Simulation null_run(null_config);
+  double floor_squared = 0.0;
+  int floor_samples = 0;
+  for (int k = 0; k < 50; ++k) {
+    null_run.advance();
+    if (k % 10 == 9) {
+      floor_squared += null_run.state().l2_error * null_run.state().l2_error;
+      ++floor_samples;
+    }
+  }
+  floor_squared /= floor_samples;
+
+  Simulation simulation(c);
+  const control::Grid& grid = simulation.model().grid;
+  std::vector<double> times, l2_signal, projection;
+  const int steps = static_cast<int>(std::lround(c.duration_s / c.dt_s));
+  for (int k = 0; k <= steps; ++k) {
+    if (k > 0) simulation.advance();
+    if (k % 5 != 0 || simulation.state().time_s < 0.5) continue;
+    const auto& s = simulation.state();
+    double coefficient = 0.0;
+    for (int iy = 0; iy < grid.ny; ++iy)
+      for (int ix = 0; ix < grid.nx; ++ix)
+        coefficient += (s.p_hat(iy, ix) - simulation.model().p_star(iy, ix)) *
+                       std::cos(std::numbers::pi * grid.cellCenterX(ix) / grid.width_m) * grid.cellArea();
+    times.push_back(s.time_s);
+    projection.push_back(std::abs(coefficient));
+    l2_signal.push_back(std::sqrt(std::max(s.l2_error * s.l2_error - floor_squared, 1e-30)));
+    ASSERT_GT(l2_signal.back(), 3.0 * std::sqrt(floor_squared)) << "window reaches the noise floor at t = " << s.time_s;
+  }
+  const double predicted = c.alpha_m2_per_s * std::numbers::pi * std::numbers::pi;
+  const double projection_rate = -logSlope(times, projection);
+  const double l2_rate = -logSlope(times, l2_signal);
+  RecordProperty("predicted_rate", std::to_string(predicted));
+  RecordProperty("projection_rate", std::to_string(projection_rate));
+  RecordProperty("l2_rate", std::to_string(l2_rate));
+  std::printf("predicted %.4f/s, projection %.4f/s, L2 %.4f/s (floor %.4f)\n", predicted, projection_rate, l2_rate,
+              std::sqrt(floor_squared));
+  EXPECT_NEAR(projection_rate / predicted, 1.0, 0.05);
+  EXPECT_NEAR(l2_rate / predicted, 1.0, 0.10);
+}
+
+// Fig. 1b: the error falls from its initial value to a small neighbourhood and stays there.
+void expectConvergence(PhysicsMode physics, double max_final_ratio) {
+  ScenarioConfig c = shortRun(physics);
+  c.duration_s = 20.0;
+  Simulation simulation(c);
+  const double initial = simulation.state().l2_error;
+  std::vector<double> late;
+  const int steps = static_cast<int>(std::lround(c.duration_s / c.dt_s));
+  for (int k = 0; k < steps; ++k) {
+    simulation.advance();
+    ASSERT_TRUE(std::isfinite(simulation.state().l2_error));
+    if (simulation.state().time_s >= 15.0) late.push_back(simulation.state().l2_error);
+  }
+  double late_mean = 0.0, late_max = 0.0;
+  for (double e : late) {
+    late_mean += e / late.size();
+    late_max = std::max(late_max, e);
+  }
+  std::printf("initial %.4f, final %.4f, mean(15-20 s) %.4f, max(15-20 s) %.4f\n", initial,
+              simulation.state().l2_error, late_mean, late_max);
+  EXPECT_LT(late_mean, max_final_ratio * initial);
+  EXPECT_LT(late_max, 1.5 * late_mean) << "the error does not stay bounded near its plateau";
+  EXPECT_NEAR(simulation.state().mass, 1.0, 2e-3);
+}
+
+TEST(Convergence, TransportIdeal) { expectConvergence(PhysicsMode::Ideal, 0.3); }
+TEST(Convergence, TransportBox2d) { expectConvergence(PhysicsMode::Box2d, 0.35); }
+
+TEST(Simulation, RobotsStayInTheArena) {
+  for (PhysicsMode physics : {PhysicsMode::Ideal, PhysicsMode::Box2d}) {
+    ScenarioConfig c = shortRun(physics);
+    c.robots = 300;
+    Simulation simulation(c);
+    for (int k = 0; k < 100; ++k) {
+      simulation.advance();
+      const PointArray& p = simulation.state().positions_m;
+      ASSERT_GE(p.minCoeff(), 0.0);
+      ASSERT_LE(p.col(0).maxCoeff(), c.arena_width_m);
+      ASSERT_LE(p.col(1).maxCoeff(), c.arena_height_m);
+    }
+  }
+}
+
+TEST(Simulation, SameSeedIsBitwiseIdenticalDifferentSeedIsNot) {
+  for (PhysicsMode physics : {PhysicsMode::Ideal, PhysicsMode::Box2d}) {
+    ScenarioConfig c = shortRun(physics);
+    c.robots = 200;
+    Simulation a(c), b(c);
+    c.seed = 2;
+    Simulation other(c);
+    for (int k = 0; k < 50; ++k) {
+      a.advance();
+      b.advance();
+      other.advance();
+    }
+    EXPECT_TRUE(a.state().positions_m == b.state().positions_m);
+    EXPECT_FALSE(a.state().positions_m == other.state().positions_m);
+  }
+}
+
+TEST(Simulation, OpenLoopTargetsAreZero) {
+  ScenarioConfig c = shortRun(PhysicsMode::Box2d);
+  c.robots = 100;
+  c.controller = ControllerMode::None;
+  Simulation simulation(c);
+  simulation.advance();
+  EXPECT_EQ(simulation.state().velocity_targets_m_per_s.cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_GT(simulation.state().velocities_m_per_s.cwiseAbs().maxCoeff(), 0.0) << "noise should move robots";
+}
+
+TEST(Simulation, ProfileCoversEveryStage) {
+  ScenarioConfig c = shortRun(PhysicsMode::Box2d);
+  c.robots = 200;
+  Simulation simulation(c);
+  for (int k = 0; k < 20; ++k) simulation.advance();
+  const StageProfile& p = simulation.profile();
+  EXPECT_GT(p.kde, 0.0);
+  EXPECT_GT(p.field, 0.0);
+  EXPECT_GT(p.sampling, 0.0);
+  EXPECT_GT(p.tracker, 0.0);
+  EXPECT_GT(p.physics, 0.0);
+  EXPECT_LE(p.field + p.sampling + p.tracker + p.physics, p.total);
+}
+
+TEST(Simulation, SamplingFromAGridDensityFollowsIt) {
+  control::Grid grid{4, 2, 2.0, 1.0};
+  GridField density = GridField::Zero(2, 4);
+  density(1, 3) = 1.0;  // all mass in the top-right cell: x in [1.5, 2], y in [0.5, 1]
+  Rng rng(3);
+  const PointArray points = samplePointsFromGrid(grid, density, 1000, rng);
+  EXPECT_GE(points.col(0).minCoeff(), 1.5);
+  EXPECT_GE(points.col(1).minCoeff(), 0.5);
+  EXPECT_LE(points.col(0).maxCoeff(), 2.0);
+}
+
+}  // namespace
+}  // namespace swarm::scenario
