@@ -1,1 +1,114 @@
-// placeholder
+#include <swarm/control/feedback_field.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+namespace swarm::control {
+
+namespace {
+
+void requireGridShape(const Grid& grid, const GridField& field, const char* what) {
+  if (field.rows() != grid.ny || field.cols() != grid.nx)
+    throw InputError(std::string(what) + " is " + std::to_string(field.rows()) + " x " +
+                     std::to_string(field.cols()) + ", grid is " + std::to_string(grid.ny) +
+                     " x " + std::to_string(grid.nx));
+}
+
+void resizeToGrid(const Grid& grid, GridField& field) {
+  if (field.rows() != grid.ny || field.cols() != grid.nx) field.resize(grid.ny, grid.nx);
+}
+
+// Derivative along a line of n samples at spacing h, read at stride `stride` from `f` and
+// written likewise to `df`. Central inside (second order); at the two ends the second-order
+// one-sided stencil (-3 f0 + 4 f1 - f2) / 2h, so the wall cells are as accurate as the inside
+// (first-order when only two samples exist).
+void differentiateLine(const double* f, double* df, int n, Eigen::Index stride, double h) {
+  const auto at = [&](int k) { return f[k * stride]; };
+  const double inv_2h = 0.5 / h;
+  if (n == 2) {
+    df[0] = df[stride] = (at(1) - at(0)) / h;
+    return;
+  }
+  df[0] = (-3.0 * at(0) + 4.0 * at(1) - at(2)) * inv_2h;
+  for (int k = 1; k < n - 1; ++k) df[k * stride] = (at(k + 1) - at(k - 1)) * inv_2h;
+  df[(n - 1) * stride] = (3.0 * at(n - 1) - 4.0 * at(n - 2) + at(n - 3)) * inv_2h;
+}
+
+}  // namespace
+
+void computeGradient(const Grid& grid, const GridField& f, GridField& df_dx, GridField& df_dy) {
+  requireGridShape(grid, f, "computeGradient: field");
+  resizeToGrid(grid, df_dx);
+  resizeToGrid(grid, df_dy);
+  const Eigen::Index nx = grid.nx;
+  for (int iy = 0; iy < grid.ny; ++iy)
+    differentiateLine(f.data() + iy * nx, df_dx.data() + iy * nx, grid.nx, 1, grid.dx());
+  for (int ix = 0; ix < grid.nx; ++ix)
+    differentiateLine(f.data() + ix, df_dy.data() + ix, grid.ny, nx, grid.dy());
+}
+
+void computeFeedbackField(const Grid& grid, const GridField& p_hat, const GridField& p_star,
+                          const FeedbackParams& params, GridField& vx_out, GridField& vy_out,
+                          FieldScratch& scratch) {
+  requireGridShape(grid, p_hat, "computeFeedbackField: p_hat");
+  requireGridShape(grid, p_star, "computeFeedbackField: p_star");
+  // The gradient is linear, so with constant alpha and sigma
+  //   alpha grad(p_hat - p_star) - grad(sigma p_hat) = (alpha - sigma) grad p_hat - alpha grad p_star;
+  // grad p_star goes into the outputs first, so no third scratch field is needed.
+  computeGradient(grid, p_hat, scratch.grad_x, scratch.grad_y);
+  computeGradient(grid, p_star, vx_out, vy_out);
+  const double a = params.alpha_m2_per_s, s = params.sigma_m2_per_s;
+  vx_out = -((a - s) * scratch.grad_x.array() - a * vx_out.array()) / p_hat.array();
+  vy_out = -((a - s) * scratch.grad_y.array() - a * vy_out.array()) / p_hat.array();
+}
+
+int sampleVelocityTargets(const Grid& grid, const GridField& vx, const GridField& vy,
+                          const PointArray& positions_m, double max_speed_m_per_s,
+                          PointArray& targets_out) {
+  requireGridShape(grid, vx, "sampleVelocityTargets: vx");
+  requireGridShape(grid, vy, "sampleVelocityTargets: vy");
+  if (std::isnan(max_speed_m_per_s) || max_speed_m_per_s <= 0.0)
+    throw InputError("max speed = " + std::to_string(max_speed_m_per_s) +
+                     " m/s: must be > 0 (infinity = no limit)");
+  const Eigen::Index n = positions_m.rows();
+  if (targets_out.rows() != n) targets_out.resize(n, 2);
+
+  // Fractional cell index of a coordinate, clamped to the outermost cell centres; returns the
+  // lower cell and the weight of the upper one.
+  const auto locate = [](double v_m, double d_m, int cells, int& i0, double& t) {
+    const double u = std::clamp(v_m / d_m - 0.5, 0.0, static_cast<double>(cells - 1));
+    i0 = std::min(static_cast<int>(u), cells - 2);
+    t = u - i0;
+  };
+  int limited = 0;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double x = positions_m(i, 0), y = positions_m(i, 1);
+    if (!std::isfinite(x) || !std::isfinite(y))
+      throw InputError("sampleVelocityTargets: robot " + std::to_string(i) +
+                       " has a non-finite position");
+    int ix = 0, iy = 0;
+    double tx = 0.0, ty = 0.0;
+    locate(x, grid.dx(), grid.nx, ix, tx);
+    locate(y, grid.dy(), grid.ny, iy, ty);
+    const auto bilinear = [&](const GridField& f) {
+      const double lower = (1.0 - tx) * f(iy, ix) + tx * f(iy, ix + 1);
+      const double upper = (1.0 - tx) * f(iy + 1, ix) + tx * f(iy + 1, ix + 1);
+      return (1.0 - ty) * lower + ty * upper;
+    };
+    double ux = bilinear(vx), uy = bilinear(vy);
+    const double speed = std::hypot(ux, uy);
+    if (speed > max_speed_m_per_s) {
+      // Same direction, capped magnitude: a departure from the paper (see docs/controller.md).
+      const double shrink = max_speed_m_per_s / speed;
+      ux *= shrink;
+      uy *= shrink;
+      ++limited;
+    }
+    targets_out(i, 0) = ux;
+    targets_out(i, 1) = uy;
+  }
+  return limited;
+}
+
+}  // namespace swarm::control

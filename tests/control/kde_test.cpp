@@ -1,1 +1,272 @@
+#include <swarm/common/rng.hpp>
+#include <swarm/control/kde.hpp>
+
 #include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+
+#include "alloc_counter.hpp"
+
+namespace swarm::control {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+PointArray uniformSamples(const Grid& g, int n, std::uint64_t seed) {
+  Rng rng(seed);
+  PointArray p(n, 2);
+  for (int i = 0; i < n; ++i) p.row(i) << rng.uniform(0.0, g.width_m), rng.uniform(0.0, g.height_m);
+  return p;
+}
+
+double clampTo(double v, double hi) { return std::min(std::max(v, 0.0), hi); }
+
+PointArray clusteredSamples(const Grid& g, int n, std::uint64_t seed) {
+  Rng rng(seed);
+  PointArray p(n, 2);
+  for (int i = 0; i < n; ++i) {
+    // Half in a tight cluster mid-arena, half in one near a corner.
+    const bool corner = i % 2 == 1;
+    const double cx = corner ? 0.05 * g.width_m : 0.5 * g.width_m;
+    const double cy = corner ? 0.95 * g.height_m : 0.4 * g.height_m;
+    p.row(i) << clampTo(cx + 0.02 * rng.normal(), g.width_m), clampTo(cy + 0.02 * rng.normal(), g.height_m);
+  }
+  return p;
+}
+
+PointArray nearWallSamples(const Grid& g, int n, std::uint64_t seed) {
+  Rng rng(seed);
+  PointArray p(n, 2);
+  for (int i = 0; i < n; ++i) {
+    const double t = rng.uniform(), gap = rng.uniform(0.0, 0.01);
+    switch (i % 4) {
+      case 0: p.row(i) << gap, t * g.height_m; break;
+      case 1: p.row(i) << g.width_m - gap, t * g.height_m; break;
+      case 2: p.row(i) << t * g.width_m, gap; break;
+      default: p.row(i) << t * g.width_m, g.height_m - gap; break;
+    }
+  }
+  return p;
+}
+
+double relativeError(const GridField& fast, const GridField& exact) {
+  return (fast - exact).cwiseAbs().maxCoeff() / exact.cwiseAbs().maxCoeff();
+}
+
+void expectFastMatchesExact(const Grid& g, double h, const PointArray& p) {
+  KernelDensityEstimator kde(g, h, static_cast<int>(p.rows()));
+  GridField fast, exact;
+  kde.estimate(p, fast);
+  estimateDensityExact(g, h, p, exact);
+  ASSERT_EQ(fast.rows(), g.ny);
+  ASSERT_EQ(fast.cols(), g.nx);
+  EXPECT_LT(relativeError(fast, exact), kKdeRelativeErrorBound);
+}
+
+TEST(KdeTest, FastMatchesExactForRandomSamples) {
+  const Grid g{64, 64, 1.0, 1.0};
+  expectFastMatchesExact(g, 0.045, uniformSamples(g, 400, 1));
+}
+
+TEST(KdeTest, FastMatchesExactForClusteredSamples) {
+  const Grid g{64, 64, 1.0, 1.0};
+  expectFastMatchesExact(g, 0.045, clusteredSamples(g, 400, 2));
+  expectFastMatchesExact(g, 0.02, clusteredSamples(g, 400, 3));
+}
+
+TEST(KdeTest, FastMatchesExactNearWallsOnANonSquareGrid) {
+  const Grid g{80, 48, 2.0, 1.2};
+  expectFastMatchesExact(g, 0.06, nearWallSamples(g, 400, 4));
+  expectFastMatchesExact(g, 0.06, clusteredSamples(g, 300, 5));
+}
+
+TEST(KdeTest, FastMatchesExactWhenTheKernelIsWiderThanTheArena) {
+  // The truncated window covers the whole axis and the images overlap heavily.
+  const Grid g{20, 33, 0.5, 0.8};
+  expectFastMatchesExact(g, 0.4, uniformSamples(g, 50, 6));
+}
+
+TEST(KdeTest, ExactMatchesTheClosedFormForOneSampleFarFromTheWalls) {
+  // Independent reference: a lone sample at the centre, images negligible (> 11 h away).
+  const Grid g{64, 64, 1.0, 1.0};
+  const double h = 0.045;
+  PointArray p(1, 2);
+  p << 0.5, 0.5;
+  GridField exact;
+  estimateDensityExact(g, h, p, exact);
+  for (int iy = 20; iy < 44; iy += 3)
+    for (int ix = 20; ix < 44; ix += 5) {
+      const double r2 = std::pow(g.cellCenterX(ix) - 0.5, 2) + std::pow(g.cellCenterY(iy) - 0.5, 2);
+      EXPECT_NEAR(exact(iy, ix), std::exp(-r2 / (2 * h * h)) / (2 * kPi * h * h), 1e-9);
+    }
+}
+
+TEST(KdeTest, MassIsOneForUniformSamples) {
+  const Grid g{64, 48, 1.0, 0.75};
+  KernelDensityEstimator kde(g, 0.045, 2000);
+  GridField d;
+  kde.estimate(uniformSamples(g, 2000, 7), d);
+  EXPECT_NEAR(integrate(g, d), 1.0, 1e-3);
+}
+
+TEST(KdeTest, MassIsOneForSamplesAtTheWalls) {
+  const Grid g{64, 48, 1.0, 0.75};
+  KernelDensityEstimator kde(g, 0.045, 2000);
+  GridField d;
+  kde.estimate(nearWallSamples(g, 2000, 8), d);
+  EXPECT_NEAR(integrate(g, d), 1.0, 1e-3);
+}
+
+TEST(KdeTest, WithoutReflectionASampleAtAWallWouldLoseHalfItsMass) {
+  const Grid g{64, 64, 1.0, 1.0};
+  const double h = 0.045;
+  for (const auto& [x, y, unreflected_mass] :
+       {std::tuple{0.0, 0.5, 0.5}, std::tuple{0.0, 0.0, 0.25}, std::tuple{0.5, 0.5, 1.0}}) {
+    PointArray p(1, 2);
+    p << x, y;
+    GridField exact;
+    estimateDensityExact(g, h, p, exact);
+    EXPECT_NEAR(integrate(g, exact), 1.0, 1e-9) << "sample at " << x << ", " << y;
+    // Independent: the same kernel with no images.
+    double plain = 0.0;
+    for (int iy = 0; iy < g.ny; ++iy)
+      for (int ix = 0; ix < g.nx; ++ix) {
+        const double r2 = std::pow(g.cellCenterX(ix) - x, 2) + std::pow(g.cellCenterY(iy) - y, 2);
+        plain += std::exp(-r2 / (2 * h * h)) / (2 * kPi * h * h) * g.cellArea();
+      }
+    EXPECT_NEAR(plain, unreflected_mass, 1e-6);
+  }
+}
+
+TEST(KdeTest, IdenticalPositionsStayFiniteAndPositive) {
+  const Grid g{64, 64, 1.0, 1.0};
+  PointArray p = PointArray::Constant(500, 2, 0.3);
+  KernelDensityEstimator kde(g, 0.01, 500);
+  GridField d;
+  kde.estimate(p, d);
+  EXPECT_TRUE(d.allFinite());
+  EXPECT_GT(d.minCoeff(), 0.0);
+  EXPECT_NEAR(integrate(g, d), 1.0, 1e-3);
+}
+
+TEST(KdeTest, AllInOneCornerStaysFiniteAndPositive) {
+  const Grid g{64, 64, 1.0, 1.0};
+  PointArray p = PointArray::Zero(300, 2);
+  GridField fast, exact;
+  KernelDensityEstimator kde(g, 0.01, 300);
+  kde.estimate(p, fast);
+  estimateDensityExact(g, 0.01, p, exact);
+  for (const GridField* d : {&fast, &exact}) {
+    EXPECT_TRUE(d->allFinite());
+    EXPECT_GE(d->minCoeff(), 1e-12 / (g.width_m * g.height_m));  // the documented floor
+  }
+  EXPECT_LT(relativeError(fast, exact), kKdeRelativeErrorBound);
+}
+
+TEST(KdeTest, ActiveMaskExcludesRobots) {
+  const Grid g{32, 40, 1.0, 1.25};
+  const PointArray all = uniformSamples(g, 100, 9);
+  std::vector<unsigned char> active(100, 0);
+  PointArray subset(0, 2);
+  for (int i = 0; i < 100; i += 3) {
+    active[static_cast<std::size_t>(i)] = 1;
+    subset.conservativeResize(subset.rows() + 1, 2);
+    subset.row(subset.rows() - 1) = all.row(i);
+  }
+  KernelDensityEstimator kde(g, 0.05, 100);
+  GridField masked, reference;
+  kde.estimate(all, masked, &active);
+  kde.estimate(subset, reference);
+  EXPECT_LT(relativeError(masked, reference), 1e-14);  // N counts active robots only
+  GridField unmasked;
+  kde.estimate(all, unmasked);
+  EXPECT_GT(relativeError(unmasked, reference), 1e-3);  // the mask did something
+}
+
+TEST(KdeTest, NoActiveRobotsGivesTheUniformDensity) {
+  const Grid g{16, 8, 2.0, 1.0};
+  KernelDensityEstimator kde(g, 0.1, 10);
+  GridField d;
+  const std::vector<unsigned char> none(10, 0);
+  kde.estimate(uniformSamples(g, 10, 10), d, &none);
+  EXPECT_EQ(d.minCoeff(), 0.5);
+  EXPECT_EQ(d.maxCoeff(), 0.5);
+  kde.estimate(PointArray(0, 2), d);
+  EXPECT_EQ(d.maxCoeff(), 0.5);
+}
+
+TEST(KdeTest, EstimateAllocatesNothingAfterTheFirstCall) {
+  const Grid g{64, 64, 1.0, 1.0};
+  const PointArray p = uniformSamples(g, 1024, 11);
+  const std::vector<unsigned char> active(1024, 1);
+  KernelDensityEstimator kde(g, 0.045, 1024);
+  GridField d;
+  kde.estimate(p, d);
+  const double* buffer = d.data();
+  EXPECT_EQ(test::countAllocations([&] {
+              kde.estimate(p, d);
+              kde.estimate(p, d, &active);
+            }),
+            0u);
+  EXPECT_EQ(d.data(), buffer);
+}
+
+TEST(KdeTest, RejectsBadInput) {
+  const Grid g{16, 16, 1.0, 1.0};
+  EXPECT_THROW(KernelDensityEstimator(g, 0.0, 10), InputError);
+  EXPECT_THROW(KernelDensityEstimator(g, NAN, 10), InputError);
+  EXPECT_THROW(KernelDensityEstimator(Grid{1, 16, 1.0, 1.0}, 0.1, 10), InputError);
+  KernelDensityEstimator kde(g, 0.1, 10);
+  GridField d;
+  try {
+    kde.estimate(uniformSamples(g, 11, 12), d);
+    ADD_FAILURE() << "11 robots accepted by an estimator built for 10";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("built for 10"), std::string::npos) << e.what();
+  }
+  const std::vector<unsigned char> short_mask(3, 1);
+  EXPECT_THROW(kde.estimate(uniformSamples(g, 5, 13), d, &short_mask), InputError);
+  PointArray bad = uniformSamples(g, 5, 14);
+  bad(2, 1) = NAN;
+  EXPECT_THROW(kde.estimate(bad, d), InputError);
+  EXPECT_THROW(estimateDensityExact(g, 0.1, bad, d), InputError);
+}
+
+TEST(KdeTest, RobotsSlightlyOutsideCountAtTheWall) {
+  const Grid g{32, 32, 1.0, 1.0};
+  PointArray outside(2, 2), at_wall(2, 2);
+  outside << -0.001, 0.5, 0.4, 1.002;
+  at_wall << 0.0, 0.5, 0.4, 1.0;
+  KernelDensityEstimator kde(g, 0.05, 2);
+  GridField a, b;
+  kde.estimate(outside, a);
+  kde.estimate(at_wall, b);
+  EXPECT_EQ(a, b);
+}
+
+// The paper's setup; reports the time per estimate (Release builds: well under 1 ms).
+TEST(KdeTest, PaperSetupAccuracyAndTiming) {
+  const Grid g{64, 64, 1.0, 1.0};
+  const PointArray p = uniformSamples(g, 1024, 15);
+  KernelDensityEstimator kde(g, 0.045, 1024);
+  GridField fast, exact;
+  kde.estimate(p, fast);
+  constexpr int kRepeats = 200;
+  const auto start = std::chrono::steady_clock::now();
+  for (int r = 0; r < kRepeats; ++r) kde.estimate(p, fast);
+  const double ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count() /
+      kRepeats;
+  estimateDensityExact(g, 0.045, p, exact);
+  const double error = relativeError(fast, exact);
+  std::printf("[ info     ] fast KDE N=1024 64x64 h=0.045: %.3f ms/estimate, rel. error %.2e\n", ms,
+              error);
+  RecordProperty("fast_kde_ms", std::to_string(ms));
+  EXPECT_LT(error, kKdeRelativeErrorBound);
+}
+
+}  // namespace
+}  // namespace swarm::control

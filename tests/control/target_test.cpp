@@ -1,1 +1,318 @@
+#include <swarm/control/target.hpp>
+
+#include <stb_image_write.h>
+
 #include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <string>
+#include <unistd.h>
+
+namespace swarm::control {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+// A scratch directory per test binary run, removed at exit.
+class TempDir {
+ public:
+  TempDir() : path_(std::filesystem::temp_directory_path() /
+                    ("swarm_target_test_" + std::to_string(::getpid()))) {
+    std::filesystem::create_directories(path_);
+  }
+  ~TempDir() { std::filesystem::remove_all(path_); }
+  std::string file(const std::string& name) const { return (path_ / name).string(); }
+
+ private:
+  std::filesystem::path path_;
+};
+
+const TempDir& tempDir() {
+  static const TempDir dir;
+  return dir;
+}
+
+// RGB image, pixel(x, y_from_top) -> {r, g, b}.
+template <class Pixel>
+std::string writePng(const std::string& name, int w, int h, Pixel pixel) {
+  std::vector<unsigned char> rgb(static_cast<std::size_t>(3 * w * h));
+  for (int r = 0; r < h; ++r)
+    for (int c = 0; c < w; ++c) {
+      const auto [R, G, B] = pixel(c, r);
+      unsigned char* p = &rgb[static_cast<std::size_t>(3 * (r * w + c))];
+      p[0] = R, p[1] = G, p[2] = B;
+    }
+  const std::string path = tempDir().file(name);
+  EXPECT_NE(stbi_write_png(path.c_str(), w, h, 3, rgb.data(), 3 * w), 0);
+  return path;
+}
+
+std::string writeBytes(const std::string& name, const std::string& bytes) {
+  const std::string path = tempDir().file(name);
+  std::ofstream(path, std::ios::binary) << bytes;
+  return path;
+}
+
+struct Rgb {
+  unsigned char r, g, b;
+};
+
+std::string brightTopRowImage() {
+  return writePng("top.png", 8, 4, [](int, int row) { return row == 0 ? Rgb{255, 255, 255} : Rgb{0, 0, 0}; });
+}
+
+// The error message of makeTargetDensity, or "" if it did not throw InputError.
+std::string errorOf(const std::string& spec, const Grid& g = Grid{32, 32, 1.0, 1.0},
+                    const CellMask& mask = CellMask(), TargetOptions options = TargetOptions()) {
+  try {
+    makeTargetDensity(spec, g, mask, options);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+void expectError(const std::string& spec, const std::string& fragment,
+                 const CellMask& mask = CellMask(), const TargetOptions& options = TargetOptions(),
+                 const Grid& g = Grid{32, 32, 1.0, 1.0}) {
+  const std::string message = errorOf(spec, g, mask, options);
+  EXPECT_NE(message.find(fragment), std::string::npos)
+      << "spec '" << spec << "': message '" << message << "' lacks '" << fragment << "'";
+}
+
+TEST(TargetTest, EverySpecIsNormalisedFlooredAndMasked) {
+  const Grid g{48, 30, 1.6, 1.0};  // non-square
+  CellMask mask = CellMask::Zero(g.ny, g.nx);
+  mask.block(10, 20, 6, 8).setOnes();  // an obstacle mid-arena
+  TargetOptions options;
+  options.floor_fraction = 0.02;
+  const double floor = options.floor_fraction / (g.width_m * g.height_m);
+  std::vector<std::string> specs = builtinTargetNames();
+  specs.push_back("cosine:2,1,0.5");
+  specs.push_back("image:" + brightTopRowImage());
+  specs.push_back("text:Hi");
+  for (const std::string& spec : specs) {
+    SCOPED_TRACE(spec);
+    const GridField p = makeTargetDensity(spec, g, mask, options);
+    ASSERT_EQ(p.rows(), g.ny);
+    ASSERT_EQ(p.cols(), g.nx);
+    EXPECT_TRUE(p.allFinite());
+    EXPECT_NEAR(integrate(g, p), 1.0, 1e-12);
+    EXPECT_GE(p.minCoeff(), floor * (1.0 - 1e-12));
+    for (int iy = 0; iy < g.ny; ++iy)
+      for (int ix = 0; ix < g.nx; ++ix)
+        if (mask(iy, ix) != 0) {
+          EXPECT_NEAR(p(iy, ix), floor, 1e-15 * floor);
+        }
+    if (spec != "uniform") {
+      EXPECT_GT(p.maxCoeff(), 1.3 / (g.width_m * g.height_m));  // not flat
+    }
+  }
+}
+
+TEST(TargetTest, BuiltinNamesAreListed) {
+  const auto names = builtinTargetNames();
+  for (const char* name : {"uniform", "two-blobs", "ring", "three-blobs", "corner", "stripe"})
+    EXPECT_NE(std::find(names.begin(), names.end(), name), names.end()) << name;
+}
+
+TEST(TargetTest, ShapesPutMassWhereTheirNamesSay) {
+  const Grid g{64, 64, 1.0, 1.0};
+  const auto at = [&](const GridField& p, double x, double y) {
+    return p(static_cast<int>(y / g.dy()), static_cast<int>(x / g.dx()));
+  };
+  const GridField blobs = makeTargetDensity("two-blobs", g, CellMask(), TargetOptions());
+  EXPECT_GT(at(blobs, 0.3, 0.3), 5.0 * at(blobs, 0.7, 0.3));
+  EXPECT_GT(at(blobs, 0.7, 0.7), 5.0 * at(blobs, 0.3, 0.7));
+  const GridField ring = makeTargetDensity("ring", g, CellMask(), TargetOptions());
+  EXPECT_GT(at(ring, 0.8, 0.5), 5.0 * at(ring, 0.5, 0.5));
+  const GridField corner = makeTargetDensity("corner", g, CellMask(), TargetOptions());
+  EXPECT_GT(at(corner, 0.05, 0.05), 5.0 * at(corner, 0.9, 0.9));
+  const GridField uniform = makeTargetDensity("uniform", g, CellMask(), TargetOptions());
+  EXPECT_NEAR(uniform.maxCoeff() - uniform.minCoeff(), 0.0, 1e-12);  // reflecting blur keeps it flat
+}
+
+TEST(TargetTest, CosineIsTheNeumannModeWithoutSmoothing) {
+  const Grid g{40, 24, 2.0, 1.2};
+  const double area = g.width_m * g.height_m;
+  for (const double floor_fraction : {0.0, 0.1}) {
+    TargetOptions options;
+    options.smoothing_m = 0.0;
+    options.floor_fraction = floor_fraction;
+    const GridField p = makeTargetDensity("cosine:3,2,0.4", g, CellMask(), options);
+    for (int iy = 0; iy < g.ny; ++iy)
+      for (int ix = 0; ix < g.nx; ++ix) {
+        const double mode = std::cos(3 * kPi * g.cellCenterX(ix) / g.width_m) *
+                            std::cos(2 * kPi * g.cellCenterY(iy) / g.height_m);
+        // floor f mixes in uniform: p = f/A + (1 - f)(1 + AMP mode)/A.
+        const double expected = (1.0 + (1.0 - floor_fraction) * 0.4 * mode) / area;
+        EXPECT_NEAR(p(iy, ix), expected, 1e-12);
+      }
+  }
+}
+
+TEST(TargetTest, SmoothingSpreadsAPeakAndKeepsMass) {
+  const Grid g{64, 64, 1.0, 1.0};
+  TargetOptions sharp, smooth;
+  sharp.smoothing_m = 0.0;
+  smooth.smoothing_m = 0.05;
+  const GridField a = makeTargetDensity("ring", g, CellMask(), sharp);
+  const GridField b = makeTargetDensity("ring", g, CellMask(), smooth);
+  EXPECT_LT(b.maxCoeff(), 0.9 * a.maxCoeff());
+  EXPECT_NEAR(integrate(g, b), 1.0, 1e-12);
+}
+
+TEST(TargetTest, ImageTopRowIsAtTheTopOfTheArena) {
+  const Grid g{16, 16, 1.0, 1.0};
+  TargetOptions options;
+  options.smoothing_m = 0.0;
+  options.floor_fraction = 0.0;
+  const GridField p = makeTargetDensity("image:" + brightTopRowImage(), g, CellMask(), options);
+  // The bright row is the top quarter of the image. Upsampled bilinearly, it fills the top grid
+  // rows (largest y) and fades out by the centre of the second image row (6 cells down).
+  EXPECT_GT(p.bottomRows(4).minCoeff(), 0.6 * p.maxCoeff());
+  EXPECT_EQ(p.topRows(10).maxCoeff(), 0.0);
+}
+
+TEST(TargetTest, ImageLeftColumnIsAtSmallX) {
+  const Grid g{20, 10, 2.0, 1.0};
+  TargetOptions options;
+  options.smoothing_m = 0.0;
+  const std::string path = writePng("left.png", 40, 20, [](int col, int) {
+    return col < 20 ? Rgb{255, 255, 255} : Rgb{0, 0, 0};
+  });
+  const GridField p = makeTargetDensity("image:" + path, g, CellMask(), options);
+  EXPECT_GT(p.leftCols(10).minCoeff(), 10.0 * p.rightCols(10).maxCoeff());
+}
+
+TEST(TargetTest, ImageLuminanceIsRec709) {
+  const Grid g{8, 4, 1.0, 1.0};
+  TargetOptions options;
+  options.smoothing_m = 0.0;
+  options.floor_fraction = 0.0;
+  const std::string path = writePng("redgreen.png", 16, 4, [](int col, int) {
+    return col < 8 ? Rgb{255, 0, 0} : Rgb{0, 255, 0};
+  });
+  const GridField p = makeTargetDensity("image:" + path, g, CellMask(), options);
+  EXPECT_NEAR(p.leftCols(4).sum() / p.rightCols(4).sum(), 0.2126 / 0.7152, 1e-6);
+}
+
+TEST(TargetTest, DownsamplingAveragesPixelAreas) {
+  // Alternate black/white columns, two pixels per cell: area averaging gives exactly uniform
+  // (point sampling would alias to all black or all white).
+  const Grid g{32, 32, 1.0, 1.0};
+  TargetOptions options;
+  options.smoothing_m = 0.0;
+  options.floor_fraction = 0.0;
+  const std::string path = writePng("stripes.png", 64, 64, [](int col, int) {
+    return col % 2 == 0 ? Rgb{255, 255, 255} : Rgb{0, 0, 0};
+  });
+  const GridField p = makeTargetDensity("image:" + path, g, CellMask(), options);
+  EXPECT_NEAR(p.maxCoeff(), 1.0, 1e-12);
+  EXPECT_NEAR(p.minCoeff(), 1.0, 1e-12);
+}
+
+TEST(TargetTest, UpsamplingInterpolatesBilinearly) {
+  // A 2 x 1 image (black | white) on 8 cells: linear ramp between the two pixel centres.
+  const Grid g{8, 2, 1.0, 1.0};
+  TargetOptions options;
+  options.smoothing_m = 0.0;
+  options.floor_fraction = 0.0;
+  const std::string path =
+      writePng("ramp.png", 2, 1, [](int col, int) { return col == 0 ? Rgb{0, 0, 0} : Rgb{255, 255, 255}; });
+  const GridField p = makeTargetDensity("image:" + path, g, CellMask(), options);
+  // Cell centres 1/16 .. 15/16; pixel centres 1/4 and 3/4: clamp outside, linear inside.
+  const double ramp[8] = {0, 0, 0.125, 0.375, 0.625, 0.875, 1, 1};
+  double total = 0;
+  for (double r : ramp) total += r;
+  for (int ix = 0; ix < 8; ++ix) EXPECT_NEAR(p(0, ix), ramp[ix] / (total / 8.0), 1e-12) << ix;
+}
+
+TEST(TargetTest, TextSpellsTheWordInsideTheMargin) {
+  const Grid g{96, 48, 2.0, 1.0};
+  TargetOptions options;
+  options.smoothing_m = 0.0;
+  options.floor_fraction = 0.0;
+  const GridField t = makeTargetDensity("text:T", g, CellMask(), options);
+  // A 'T': its bar is high and wide, its stem central; nothing in the margin.
+  const int top_row = static_cast<int>(0.85 / g.dy()), low_row = static_cast<int>(0.2 / g.dy());
+  const int centre = g.nx / 2;
+  EXPECT_GT(t(low_row, centre), 0.0);
+  EXPECT_EQ(t(low_row, centre - 12), 0.0);  // beside the stem
+  EXPECT_GT(t(top_row, centre - 8), 0.0);   // under the bar's left arm
+  EXPECT_EQ(t.row(0).maxCoeff(), 0.0);
+  EXPECT_EQ(t.row(g.ny - 1).maxCoeff(), 0.0);
+  EXPECT_EQ(t.col(0).maxCoeff(), 0.0);
+}
+
+TEST(TargetTest, ErrorsNameTheProblem) {
+  const std::string unknown = errorOf("blob");
+  for (const char* fragment : {"'blob'", "two-blobs", "ring", "image:PATH", "text:WORD", "cosine:"})
+    EXPECT_NE(unknown.find(fragment), std::string::npos) << unknown;
+  const std::string missing = tempDir().file("no_such.png");
+  expectError("image:" + missing, "not found");
+  expectError("image:" + missing, missing);
+  expectError("image:", "no file");
+  expectError("image:" + writeBytes("garbage.png", "this is not an image at all"), "not a readable image");
+  expectError("image:" + writeBytes("empty.png", ""), "empty");
+  expectError("image:" + writePng("black.png", 4, 4, [](int, int) { return Rgb{0, 0, 0}; }), "all black");
+}
+
+TEST(TargetTest, OversizedImageIsRejectedFromItsHeader) {
+  // A real 1 x 1 PNG whose header is patched to claim 20000 px: stbi_info reads only the
+  // header (stb_image does not check chunk CRCs), so the size check fires before decoding.
+  const std::string small = writePng("one.png", 1, 1, [](int, int) { return Rgb{255, 255, 255}; });
+  std::ifstream in(small, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_GT(bytes.size(), 24u);
+  const unsigned width = 20000;  // IHDR width, big-endian, at byte 16
+  bytes[16] = static_cast<char>(width >> 24), bytes[17] = static_cast<char>(width >> 16);
+  bytes[18] = static_cast<char>(width >> 8), bytes[19] = static_cast<char>(width);
+  expectError("image:" + writeBytes("huge.png", bytes), "16384");
+}
+
+TEST(TargetTest, TextErrors) {
+  expectError("text:", "empty");
+  expectError("text:   ", "drawable glyph");
+  expectError("text:\xEE\x80\x80", "drawable glyph");  // U+E000, private use: not in DejaVu
+  TargetOptions bad_font;
+  bad_font.font_path = tempDir().file("nofont.ttf");
+  expectError("text:Hi", "not found", CellMask(), bad_font);
+  bad_font.font_path = writeBytes("bad.ttf", "not a font");
+  expectError("text:Hi", "not a readable TrueType font", CellMask(), bad_font);
+}
+
+TEST(TargetTest, MaskErrors) {
+  const Grid g{32, 32, 1.0, 1.0};
+  expectError("uniform", "mask is 3 x 32", CellMask::Zero(3, 32));
+  expectError("uniform", "every cell is inside an obstacle", CellMask::Ones(32, 32));
+  // A shape entirely inside an obstacle: the top row image, unsmoothed, under a mask there.
+  CellMask top = CellMask::Zero(32, 32);
+  top.bottomRows(16).setOnes();  // rows with the largest y: the bright row and its fade
+  TargetOptions sharp;
+  sharp.smoothing_m = 0.0;
+  expectError("image:" + brightTopRowImage(), "whole shape lies inside obstacles", top, sharp, g);
+}
+
+TEST(TargetTest, CosineAndOptionErrors) {
+  for (const char* spec : {"cosine:1.5,1,0.5", "cosine:-1,1,0.5", "cosine:1,1,1.5", "cosine:1,1,0",
+                           "cosine:1,1", "cosine:1,1,0.5,2", "cosine:a,1,0.5", "cosine:0,0,0.5",
+                           "cosine:1,1,", "cosine:"})
+    expectError(spec, std::string("'") + spec + "'");
+  expectError("cosine:1,1,1.5", "AMP");
+  TargetOptions negative;
+  negative.smoothing_m = -0.1;
+  expectError("uniform", "smoothing", CellMask(), negative);
+  TargetOptions full_floor;
+  full_floor.floor_fraction = 1.0;
+  expectError("uniform", "floor_fraction", CellMask(), full_floor);
+}
+
+TEST(TargetTest, DefaultFontExists) { EXPECT_TRUE(std::filesystem::exists(defaultFontPath())); }
+
+}  // namespace
+}  // namespace swarm::control
