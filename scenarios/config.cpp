@@ -5,8 +5,10 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <sstream>
+#include <unistd.h>
 
 #include <toml++/toml.h>
 
@@ -21,6 +23,8 @@ std::string formatDouble(double value) {
   // Shortest representation that round-trips, for readable TOML.
   for (int precision = 1; precision < 17; ++precision) {
     std::snprintf(buffer, sizeof buffer, "%.*g", precision, value);
+    const bool plain_range = std::abs(value) >= 1e-5 && std::abs(value) < 1e15;
+    if (plain_range && std::strchr(buffer, 'e') != nullptr) continue;  // 30, not 3e+01
     if (std::strtod(buffer, nullptr) == value) {
       text = buffer;
       break;
@@ -28,6 +32,13 @@ std::string formatDouble(double value) {
   }
   if (text.find_first_of(".eE") == std::string::npos) text += ".0";
   return text;
+}
+
+// For messages: 0 rather than 0.0.
+std::string formatShort(double value) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%g", value);
+  return buffer;
 }
 
 std::string quoteToml(const std::string& text) {
@@ -79,8 +90,8 @@ struct Range {
   bool allow_inf = false;
 
   std::string describe() const {
-    std::string lo_text = std::isinf(lo) ? "" : (lo_open ? "> " : ">= ") + formatDouble(lo);
-    std::string hi_text = std::isinf(hi) ? "" : (hi_open ? "< " : "<= ") + formatDouble(hi);
+    std::string lo_text = std::isinf(lo) ? "" : (lo_open ? "> " : ">= ") + formatShort(lo);
+    std::string hi_text = std::isinf(hi) ? "" : (hi_open ? "< " : "<= ") + formatShort(hi);
     std::string text = lo_text;
     if (!hi_text.empty()) text += (text.empty() ? "" : " and ") + hi_text;
     if (allow_inf) text += (text.empty() ? "" : ", ") + std::string("or inf");
@@ -174,7 +185,7 @@ std::pair<int, int> parsePairText(const std::string& raw, long long lo, long lon
 std::vector<ParameterSpec> buildSpecs() {
   using C = ScenarioConfig;
   std::vector<ParameterSpec> specs;
-  specs.push_back(intParam("robots", "", "number of robots N", &C::robots, 1, 10'000'000));
+  specs.push_back(intParam("robots", "", "number of robots N", &C::robots, 1, 2'000'000'000));
   specs.push_back(doubleParam("radius", "m", "robot disc radius", &C::radius_m, positive()));
   specs.push_back(doubleParam("mass", "kg", "robot mass", &C::mass_kg, positive()));
   specs.push_back(doubleParam("friction", "", "Coulomb friction coefficient", &C::friction, between(0, 10)));
@@ -303,6 +314,16 @@ std::vector<ParameterSpec> buildSpecs() {
   return specs;
 }
 
+double physicalMemoryBytes() {
+  return static_cast<double>(::sysconf(_SC_PHYS_PAGES)) * static_cast<double>(::sysconf(_SC_PAGE_SIZE));
+}
+
+std::string formatGib(double bytes) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.1f", bytes / (1024.0 * 1024.0 * 1024.0));
+  return buffer;
+}
+
 std::string normaliseName(std::string name) {
   std::replace(name.begin(), name.end(), '_', '-');
   return name;
@@ -421,13 +442,15 @@ std::vector<std::string> validateConfig(const ScenarioConfig& c) {
   if (c.bandwidth_m < cell)
     warnings.push_back("bandwidth = " + formatDouble(c.bandwidth_m) + " m is smaller than one grid cell (" +
                        formatDouble(cell) + " m): the density estimate will be spiky");
-  // Memory before allocation: the state holds ~12 doubles per robot, plus Box2D's ~600 bytes a body.
-  const double bytes_per_robot = c.physics == PhysicsMode::Box2d ? 700.0 : 120.0;
+  // Memory before allocation: the loop's state holds ~25 doubles a robot; a Box2D body with its
+  // fixture, broad-phase proxy and contacts takes about 1 kB more.
+  const double bytes_per_robot = c.physics == PhysicsMode::Box2d ? 1200.0 : 200.0;
   const double needed_bytes = bytes_per_robot * c.robots;
-  const double budget_bytes = 16.0 * 1024 * 1024 * 1024;
+  const double budget_bytes = 0.8 * physicalMemoryBytes();
   if (needed_bytes > budget_bytes)
     throw InputError("robots = " + std::to_string(c.robots) + " would need about " +
-                     formatDouble(needed_bytes / (1 << 30)) + " GiB, more than the 16 GiB allowed");
+                     formatGib(needed_bytes) + " GiB, more than 80% of this machine's " +
+                     formatGib(physicalMemoryBytes()) + " GiB");
   if (c.trajectory && static_cast<double>(c.robots) * c.duration_s / c.sample_interval_s > 2e9)
     warnings.push_back("trajectory.csv will hold more than 2e9 rows");
   return warnings;

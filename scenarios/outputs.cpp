@@ -19,8 +19,10 @@ std::runtime_error ioError(const std::string& what, const std::string& path) {
 void makeWritableDirectory(const std::string& path) {
   std::error_code ec;
   std::filesystem::create_directories(path, ec);
-  if (ec) throw std::runtime_error("cannot create output directory '" + path + "': " + ec.message());
-  if (::access(path.c_str(), W_OK) != 0) throw ioError("output directory is not writable:", path);
+  // The directory is user input: failing here is bad input, reported before the run starts.
+  if (ec) throw InputError("cannot create output directory '" + path + "': " + ec.message());
+  if (::access(path.c_str(), W_OK) != 0)
+    throw InputError("output directory '" + path + "' is not writable: " + std::strerror(errno));
 }
 
 void writeFileAtomically(const std::string& path, const std::string& contents) {

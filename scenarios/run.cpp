@@ -348,8 +348,7 @@ RunResult runScenario(const ScenarioDefinition& definition, const ScenarioConfig
 
   const auto obstacles = definition.make_obstacles ? definition.make_obstacles(config) : std::vector<engine::Obstacle>{};
   Simulation simulation(config, obstacles);
-  if (!config.quiet)
-    for (const auto& warning : simulation.warnings()) std::fprintf(stderr, "%s: warning: %s\n", definition.name.c_str(), warning.c_str());
+  for (const auto& warning : simulation.warnings()) std::fprintf(stderr, "%s: warning: %s\n", definition.name.c_str(), warning.c_str());
 
   makeWritableDirectory(result.output_directory);
   RunRecorder recorder(config, simulation, result.output_directory);

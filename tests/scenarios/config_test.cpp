@@ -75,7 +75,7 @@ TEST(Config, OutOfRangeNamesKeyValueAndRange) {
   EXPECT_NE(message.find("> 0"), std::string::npos) << message;
   EXPECT_NE(errorOf({"--sigma", "nan"}).find("sigma"), std::string::npos);
   EXPECT_NE(errorOf({"--bandwidth", "inf"}).find("infinity is not allowed"), std::string::npos);
-  EXPECT_NE(errorOf({"--robots", "0"}).find("[1, 10000000]"), std::string::npos);
+  EXPECT_NE(errorOf({"--robots", "0"}).find("[1, 2000000000]"), std::string::npos);
   EXPECT_NE(errorOf({"--robots", "-5"}).find("robots"), std::string::npos);
   EXPECT_NE(errorOf({"--dt", "0"}).find("dt"), std::string::npos);
   EXPECT_NE(errorOf({"--substeps", "0"}).find("substeps"), std::string::npos);
@@ -158,7 +158,7 @@ TEST(Config, CrossFieldValidation) {
   ASSERT_EQ(warnings.size(), 1u);
   EXPECT_NE(warnings[0].find("smaller than one grid cell"), std::string::npos);
   c = ScenarioConfig{};
-  c.robots = 10'000'000;
+  c.robots = 2'000'000'000;
   c.physics = PhysicsMode::Box2d;
   try {
     validateConfig(c);

@@ -79,7 +79,7 @@ TEST_F(Outputs, FullDiskStopsWithAMessage) {
 
 TEST(Json, NumbersRoundTripAndNonFiniteIsNull) {
   EXPECT_EQ(jsonNumber(0.1), "0.1");
-  EXPECT_EQ(jsonNumber(1.0 / 3.0), "0.33333333333333331");
+  EXPECT_EQ(jsonNumber(1.0 / 3.0), "0.3333333333333333");  // shortest round trip
   EXPECT_EQ(jsonNumber(std::nan("")), "null");
   EXPECT_EQ(jsonString("a\"b\n"), "\"a\\\"b\\n\"");
   JsonObject inner;

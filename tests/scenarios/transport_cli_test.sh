@@ -2,7 +2,7 @@
 # The transport executable as a user meets it: each bad input gives a message naming the problem
 # and exit code 2, never a crash; SIGINT mid-run flushes the outputs and exits 130.
 set -u
-exe="$1"
+exe=$(realpath "$1")
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 failures=0
@@ -29,16 +29,16 @@ expect 2 "dt = '0'" --dt 0
 expect 2 "substeps = '0'" --substeps 0
 expect 2 "box2d or ideal" --physics bullet
 expect 2 "radius" --radius 0.7
-expect 2 "GiB" --robots 9999999
+expect 2 "GiB" --robots 2000000000
 expect 2 "cannot be opened" --config "$work/absent.toml"
-expect 2 "unknown spec" --target nosuchshape
+expect 2 "unknown target 'nosuchshape'" --target nosuchshape
 expect 2 "image" --target "image:$work/absent.png"
 expect 0 "smaller than one grid cell" --bandwidth 0.005 --out "$work/warn"
 printf 'robots = 10\nalpah = 3\n' > "$work/bad.toml"
 expect 2 "did you mean 'alpha'" --config "$work/bad.toml"
 touch "$work/readonly" && chmod 000 "$work/readonly"
-if [[ $(id -u) -ne 0 ]]; then expect 1 "readonly" --out "$work/readonly/x"; fi
-expect 1 "cannot create output directory" --out "/proc/swarm_no_such_dir"
+if [[ $(id -u) -ne 0 ]]; then expect 2 "readonly" --out "$work/readonly/x"; fi
+expect 2 "cannot create output directory" --out "/proc/swarm_no_such_dir"
 PATH=/nonexistent expect 2 "ffmpeg" --video --out "$work/video"
 
 # SIGINT mid-run: current period finishes, outputs flushed, summary says interrupted, exit 130.

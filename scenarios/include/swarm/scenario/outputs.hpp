@@ -13,7 +13,7 @@
 
 namespace swarm::scenario {
 
-// Creates the directory (and parents). Throws std::runtime_error naming it if not writable.
+// Creates the directory (and parents). Throws InputError naming it if it cannot be written.
 void makeWritableDirectory(const std::string& path);
 
 // Writes contents to path via path.tmp + fsync + rename. Throws std::runtime_error on failure.
