@@ -1,1 +1,16 @@
-# render: filled in by the render work
+# Off-screen rendering, PNG/video output and paper-style figures. Reads snapshots only: depends on
+# swarm_common, OSMesa, stb, zlib and threads; never on engine/ or control/.
+add_library(swarm_render
+  layout.cpp
+  scene.cpp
+  raster.cpp
+  renderer.cpp
+  png_writer.cpp
+  video_pipe.cpp
+  frame_output.cpp
+  plots.cpp
+)
+target_include_directories(swarm_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(swarm_render PUBLIC swarm_common
+  PRIVATE swarm_warnings PkgConfig::OSMESA PkgConfig::STB ZLIB::ZLIB Threads::Threads)

@@ -1,0 +1,76 @@
+#include "swarm/render/layout.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <utility>
+
+#include "swarm/common/types.hpp"
+
+namespace swarm::render {
+namespace {
+
+constexpr std::pair<const char*, Panel> kNames[] = {
+    {"swarm", Panel::Swarm},   {"density", Panel::Density}, {"estimate", Panel::Density},
+    {"target", Panel::Target}, {"p_star", Panel::Target},   {"field", Panel::Field},
+    {"velocity", Panel::Field},
+};
+constexpr const char* kValid = "valid panels: swarm, density (estimate), target (p_star), field (velocity)";
+
+std::string trim(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t");
+  if (b == std::string::npos) return "";
+  return s.substr(b, s.find_last_not_of(" \t") - b + 1);
+}
+
+std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> parts;
+  std::size_t start = 0;
+  for (std::size_t i = 0; i <= s.size(); ++i)
+    if (i == s.size() || s[i] == sep) {
+      parts.push_back(s.substr(start, i - start));
+      start = i + 1;
+    }
+  return parts;
+}
+
+}  // namespace
+
+const char* panelName(Panel panel) {
+  switch (panel) {
+    case Panel::Swarm: return "swarm";
+    case Panel::Density: return "density";
+    case Panel::Target: return "target";
+    case Panel::Field: return "field";
+  }
+  return "?";
+}
+
+Layout parseLayout(const std::string& spec) {
+  Layout layout;
+  layout.panels.clear();
+  layout.columns = 0;
+  const auto rows = split(spec, '/');
+  for (const auto& row : rows) {
+    const auto names = split(row, ',');
+    for (const auto& raw : names) {
+      std::string name = trim(raw);
+      std::transform(name.begin(), name.end(), name.begin(),
+                     [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+      const auto it = std::find_if(std::begin(kNames), std::end(kNames),
+                                   [&](const auto& entry) { return name == entry.first; });
+      if (it == std::end(kNames))
+        throw InputError("layout '" + spec + "': unknown panel '" + trim(raw) + "'; " + kValid +
+                         "; separate panels with ',' and rows with '/'");
+      layout.panels.push_back(it->second);
+    }
+    const int count = static_cast<int>(names.size());
+    if (layout.columns == 0) layout.columns = count;
+    if (count != layout.columns)
+      throw InputError("layout '" + spec + "': row '" + trim(row) + "' has " + std::to_string(count) +
+                       " panels but the first row has " + std::to_string(layout.columns) +
+                       "; every row needs the same number");
+  }
+  return layout;
+}
+
+}  // namespace swarm::render

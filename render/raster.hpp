@@ -1,0 +1,45 @@
+// CPU drawing into an Image: text (stb_truetype), anti-aliased lines, rectangles. Used for the text
+// composited over GL frames and for the software-drawn plots.
+#pragma once
+
+#include <map>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "swarm/render/scene.hpp"
+#include "swarm/render/snapshot.hpp"
+
+namespace swarm::render {
+
+// Glyphs of printable ASCII baked once per pixel size; thread-safe, shared by every renderer.
+class Font {
+ public:
+  static const Font& shared();  // DejaVuSans (or $SWARM_FONT); throws std::runtime_error if unreadable
+
+  // y is the vertical middle of the line (between baseline and cap height).
+  void draw(Image& image, const TextItem& item) const;
+  float measure(const std::string& text, float size_px) const;
+
+ private:
+  struct Atlas;
+  explicit Font(std::vector<unsigned char> ttf);
+  const Atlas& atlas(float size_px) const;
+
+  std::vector<unsigned char> ttf_;
+  mutable std::mutex mutex_;
+  mutable std::map<int, Atlas> atlases_;
+};
+
+void fillImage(Image& image, Rgb color);
+void fillRect(Image& image, const Viewport& rect, Rgb color);
+// Blends `color` into the pixel with coverage alpha in [0, 1].
+void blendPixel(Image& image, int x, int y, Rgb color, float alpha);
+// Anti-aliased segment of the given width (pixel centres at +0.5).
+void drawLine(Image& image, float x0, float y0, float x1, float y1, float width, Rgb color);
+void drawText(Image& image, const TextItem& item);
+
+// Round tick values in [lo, hi]: a step of {1, 2, 5} x 10^k giving about `target` intervals.
+std::vector<double> niceTicks(double lo, double hi, int target = 4);
+
+}  // namespace swarm::render

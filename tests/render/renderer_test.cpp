@@ -1,0 +1,103 @@
+#include "swarm/render/renderer.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+
+#include "demo_snapshot.hpp"
+
+namespace swarm::render {
+namespace {
+
+Rgb pixel(const Image& img, double x, double y) {
+  const int xi = static_cast<int>(std::floor(x)), yi = static_cast<int>(std::floor(y));
+  const std::uint8_t* p = &img.rgb[(static_cast<std::size_t>(yi) * img.width + xi) * 3];
+  return {p[0], p[1], p[2]};
+}
+
+class RendererTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { ::unsetenv("DISPLAY"); }  // must work headless
+};
+
+Layout only(Panel p) {
+  Layout l;
+  l.panels = {p};
+  l.columns = 1;
+  l.overlay = false;
+  l.coloring = Layout::RobotColoring::Palette;
+  return l;
+}
+
+TEST_F(RendererTest, CreatesAHeadlessContext) {
+  ASSERT_EQ(std::getenv("DISPLAY"), nullptr);
+  Renderer r(64, 48);
+  const Image& img = r.renderFrame(testing::makeDemoSnapshot(10, 0.0), Layout{});
+  EXPECT_EQ(img.width, 64);
+  EXPECT_EQ(img.height, 48);
+  EXPECT_EQ(img.rgb.size(), 64u * 48u * 3u);
+}
+
+TEST_F(RendererTest, RobotPixelHasItsColourAndFollowsTheRobot) {
+  Snapshot s;
+  s.positions_m.resize(1, 2);
+  s.positions_m << 0.3, 0.6;
+  s.radii_m = ScalarArray::Constant(1, 0.04);
+  const Layout layout = only(Panel::Swarm);
+  Renderer r(400, 400);
+  const Scene scene = buildScene(s, layout, 400, 400);
+  const Viewport plot = scene.panels[0].plot;
+  const double k = scene.panels[0].meters_to_px, rpx = 0.04 * k;
+  const auto at = [&](double xm, double ym) {
+    return std::pair{plot.x + xm * k, plot.y + plot.height - ym * k};
+  };
+  const Rgb robot = paletteColor(0), background{255, 255, 255};
+
+  const Image& img = r.renderFrame(s, layout);
+  auto [cx, cy] = at(0.3, 0.6);
+  EXPECT_EQ(pixel(img, cx, cy), robot);
+  EXPECT_EQ(pixel(img, cx + rpx * 0.7, cy), robot);
+  EXPECT_EQ(pixel(img, cx + rpx + 2, cy), background);
+  EXPECT_EQ(pixel(img, cx, cy - rpx - 2), background);
+  EXPECT_EQ(pixel(img, cx - rpx * 0.8, cy - rpx * 0.8), background);  // outside a disc, inside its square
+
+  s.positions_m << 0.7, 0.2;
+  const Image& moved = r.renderFrame(s, layout);
+  auto [mx, my] = at(0.7, 0.2);
+  EXPECT_EQ(pixel(moved, mx, my), robot);
+  EXPECT_EQ(pixel(moved, cx, cy), background);
+  EXPECT_GT(my, cy);  // lower y in metres is lower on screen
+}
+
+TEST_F(RendererTest, HottestCellIsAtTheTopForTheLastGridRow) {
+  Snapshot s;
+  const int nx = 8, ny = 8;
+  s.p_hat = GridField::Constant(ny, nx, 0.2);
+  s.p_hat(ny - 1, 2) = 1.0;
+  const Layout layout = only(Panel::Density);
+  Renderer r(300, 300);
+  const Viewport plot = buildScene(s, layout, 300, 300).panels[0].plot;
+  const Image& img = r.renderFrame(s, layout);
+  const double cw = static_cast<double>(plot.width) / nx, ch = static_cast<double>(plot.height) / ny;
+  EXPECT_EQ(pixel(img, plot.x + 2.5 * cw, plot.y + 0.5 * ch), viridis(1.0));       // top row
+  EXPECT_EQ(pixel(img, plot.x + 2.5 * cw, plot.y + (ny - 0.5) * ch), viridis(0.2));  // bottom row
+  EXPECT_EQ(pixel(img, plot.x + 5.5 * cw, plot.y + 0.5 * ch), viridis(0.2));
+}
+
+TEST_F(RendererTest, TwoRenderersOnOneThread) {
+  Renderer a(80, 60), b(120, 90);
+  const Snapshot s = testing::makeDemoSnapshot(50, 2.0, true);
+  EXPECT_EQ(a.renderFrame(s, Layout{}).width, 80);
+  EXPECT_EQ(b.renderFrame(s, Layout{}).width, 120);
+  EXPECT_EQ(a.renderFrame(s, Layout{}).height, 60);
+}
+
+TEST_F(RendererTest, RejectsBadSizes) {
+  EXPECT_THROW(Renderer(0, 10), std::invalid_argument);
+  Renderer r(32, 32);
+  EXPECT_THROW(r.renderScene(buildScene(Snapshot{}, Layout{}, 64, 64)), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace swarm::render
