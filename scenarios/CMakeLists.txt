@@ -18,3 +18,25 @@ swarm_add_scenario(transport)
 
 add_executable(engine_demo apps/engine_demo.cpp)
 target_link_libraries(engine_demo PRIVATE swarm_engine swarm_control swarm_warnings)
+
+# Batches of runs (issue 5): child processes of a scenario executable, a local job pool, results
+# read back from the runs' files. `sweep` can also spread its runs over MPI ranks.
+add_library(swarm_batch batch.cpp)
+target_include_directories(swarm_batch PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(swarm_batch PUBLIC swarm_scenario PRIVATE swarm_warnings PkgConfig::TOMLPP)
+add_executable(sweep apps/sweep.cpp)
+target_link_libraries(sweep PRIVATE swarm_batch swarm_warnings)
+add_executable(robustness apps/robustness.cpp)
+target_link_libraries(robustness PRIVATE swarm_batch swarm_render swarm_warnings PkgConfig::TOMLPP)
+# The scenario executables a batch runs are looked up next to it: build them along.
+add_dependencies(sweep transport)
+add_dependencies(robustness transport)
+find_package(MPI COMPONENTS CXX QUIET)
+option(SWARM_WITH_MPI "Build sweep with MPI support (distributes runs over mpirun ranks)" ${MPI_CXX_FOUND})
+if(SWARM_WITH_MPI)
+  if(NOT MPI_CXX_FOUND)
+    message(FATAL_ERROR "SWARM_WITH_MPI is ON but no MPI C++ library was found (apt-get install libopenmpi-dev)")
+  endif()
+  target_link_libraries(sweep PRIVATE MPI::MPI_CXX)
+  target_compile_definitions(sweep PRIVATE SWARM_WITH_MPI)
+endif()

@@ -361,21 +361,29 @@ RunResult runScenario(const ScenarioDefinition& definition, const ScenarioConfig
   auto t0 = Clock::now();
   recorder.observe();
   outputs_s += std::chrono::duration<double>(Clock::now() - t0).count();
-  while (simulation.state().steps < total_steps) {
-    if (stop_signal != nullptr && stop_signal->load() != 0) {
-      result.interrupted = true;
-      result.signal_number = stop_signal->load();
-      break;
+  try {
+    while (simulation.state().steps < total_steps) {
+      if (stop_signal != nullptr && stop_signal->load() != 0) {
+        result.interrupted = true;
+        result.signal_number = stop_signal->load();
+        break;
+      }
+      simulation.advance();
+      t0 = Clock::now();
+      recorder.observe();
+      outputs_s += std::chrono::duration<double>(Clock::now() - t0).count();
+      if (show_progress && std::chrono::duration<double>(Clock::now() - last_progress).count() > 0.25) {
+        printProgress(simulation.state(), config.duration_s,
+                      std::chrono::duration<double>(Clock::now() - wall_start).count());
+        last_progress = Clock::now();
+      }
     }
-    simulation.advance();
-    t0 = Clock::now();
-    recorder.observe();
-    outputs_s += std::chrono::duration<double>(Clock::now() - t0).count();
-    if (show_progress && std::chrono::duration<double>(Clock::now() - last_progress).count() > 0.25) {
-      printProgress(simulation.state(), config.duration_s,
-                    std::chrono::duration<double>(Clock::now() - wall_start).count());
-      last_progress = Clock::now();
-    }
+  } catch (const NumericalFault&) {
+    // Keep what was computed (metrics rows, frames, error plot) but write no summary.json:
+    // a sweep must not take a failed run for a finished one.
+    if (show_progress) std::fprintf(stderr, "\n");
+    recorder.finish();
+    throw;
   }
   if (show_progress) std::fprintf(stderr, "\n");
   t0 = Clock::now();

@@ -36,7 +36,56 @@ control::TargetOptions targetOptions(const ScenarioConfig& c) {
   return options;
 }
 
+// First row of a matrix holding a non-finite value, or -1.
+template <class Matrix>
+Eigen::Index firstNonFiniteRow(const Matrix& m) {
+  if (m.allFinite()) return -1;
+  for (Eigen::Index r = 0; r < m.rows(); ++r)
+    if (!m.row(r).allFinite()) return r;
+  return -1;
+}
+
 }  // namespace
+
+const char* stageName(Stage stage) {
+  switch (stage) {
+    case Stage::Kde: return "density estimate";
+    case Stage::Field: return "feedback field";
+    case Stage::Sampling: return "velocity targets";
+    case Stage::Tracker: return "PD tracker forces";
+    case Stage::Physics: return "physics";
+  }
+  return "?";
+}
+
+void Simulation::guard(Stage stage) {
+  if (stage_hook_) stage_hook_(stage, state_);
+  const SimulationState& s = state_;
+  auto fail = [&](const std::string& what, Eigen::Index index, const char* unit) {
+    throw NumericalFault("non-finite " + what + " at step " + std::to_string(s.steps) + " (t = " +
+                         std::to_string(s.time_s) + " s), stage '" + stageName(stage) + "', " + unit + " " +
+                         std::to_string(index));
+  };
+  switch (stage) {
+    case Stage::Kde:
+      if (auto row = firstNonFiniteRow(s.p_hat); row >= 0) fail("density estimate", row, "grid row");
+      break;
+    case Stage::Field:
+      if (auto row = firstNonFiniteRow(s.vx_m_per_s); row >= 0) fail("field vx", row, "grid row");
+      if (auto row = firstNonFiniteRow(s.vy_m_per_s); row >= 0) fail("field vy", row, "grid row");
+      break;
+    case Stage::Sampling:
+      if (auto r = firstNonFiniteRow(s.velocity_targets_m_per_s); r >= 0) fail("velocity target", r, "robot");
+      break;
+    case Stage::Tracker:
+      if (auto r = firstNonFiniteRow(s.forces_N); r >= 0) fail("force", r, "robot");
+      break;
+    case Stage::Physics:
+      if (auto r = firstNonFiniteRow(s.positions_m); r >= 0) fail("position", r, "robot");
+      if (auto r = firstNonFiniteRow(s.velocities_m_per_s); r >= 0) fail("velocity", r, "robot");
+      break;
+  }
+}
 
 PointArray samplePointsFromGrid(const control::Grid& grid, const GridField& density, int n, Rng& rng) {
   std::vector<double> cdf(static_cast<std::size_t>(density.size()));
@@ -125,41 +174,44 @@ Simulation::Simulation(const ScenarioConfig& config, std::vector<engine::Obstacl
   s.tracker.reset(n);
 
   kde_ = std::make_unique<control::KernelDensityEstimator>(m.grid, c.bandwidth_m, n);
-  estimateDensity();
+  updateControl();
+  profile_ = StageProfile{};  // the profile covers control periods only
 }
 
 Simulation::~Simulation() = default;
 
-void Simulation::estimateDensity() {
-  const auto start = Clock::now();
-  kde_->estimate(state_.positions_m, state_.p_hat);
-  state_.l2_error = control::l2Distance(model_.grid, state_.p_hat, model_.p_star);
-  state_.mass = control::integrate(model_.grid, state_.p_hat);
+void Simulation::updateControl() {
+  const SimulationModel& m = model_;
+  SimulationState& s = state_;
+  auto start = Clock::now();
+  kde_->estimate(s.positions_m, s.p_hat);
+  s.l2_error = control::l2Distance(m.grid, s.p_hat, m.p_star);
+  s.mass = control::integrate(m.grid, s.p_hat);
   profile_.kde += secondsSince(start);
+  guard(Stage::Kde);
+
+  if (m.config.controller == ControllerMode::None) {
+    s.velocity_targets_m_per_s.setZero();
+    s.limited_count = 0;
+    return;
+  }
+  start = Clock::now();
+  control::computeFeedbackField(m.grid, s.p_hat, m.p_star, m.feedback, s.vx_m_per_s, s.vy_m_per_s,
+                                s.field_scratch);
+  profile_.field += secondsSince(start);
+  guard(Stage::Field);
+  start = Clock::now();
+  s.limited_count = control::sampleVelocityTargets(m.grid, s.vx_m_per_s, s.vy_m_per_s, s.positions_m,
+                                                   m.speed_limit_m_per_s, s.velocity_targets_m_per_s);
+  profile_.sampling += secondsSince(start);
+  guard(Stage::Sampling);
 }
 
 void Simulation::advance() {
   const auto period_start = Clock::now();
-  const SimulationModel& m = model_;
-  SimulationState& s = state_;
-
-  if (m.config.controller == ControllerMode::Feedback) {
-    auto start = Clock::now();
-    control::computeFeedbackField(m.grid, s.p_hat, m.p_star, m.feedback, s.vx_m_per_s, s.vy_m_per_s,
-                                  s.field_scratch);
-    profile_.field += secondsSince(start);
-    start = Clock::now();
-    s.limited_count = control::sampleVelocityTargets(m.grid, s.vx_m_per_s, s.vy_m_per_s, s.positions_m,
-                                                     m.speed_limit_m_per_s, s.velocity_targets_m_per_s);
-    profile_.sampling += secondsSince(start);
-  } else {
-    s.velocity_targets_m_per_s.setZero();
-    s.limited_count = 0;
-  }
-
   stepPhysics();
-  s.time_s = static_cast<double>(++s.steps) * m.config.dt_s;
-  estimateDensity();
+  state_.time_s = static_cast<double>(++state_.steps) * model_.config.dt_s;
+  updateControl();
   profile_.total += secondsSince(period_start);
 }
 
@@ -172,6 +224,7 @@ void Simulation::stepPhysics() {
     s.positions_m = point_world_->positions();
     s.velocities_m_per_s = point_world_->velocities();
     profile_.physics += secondsSince(start);
+    guard(Stage::Physics);
     return;
   }
   const double h = m.config.substepSeconds();
@@ -180,6 +233,7 @@ void Simulation::stepPhysics() {
     control::computeTrackerForces(m.gains, m.mass_kg, m.max_force_N, s.velocity_targets_m_per_s,
                                   world_->velocities(), h, s.tracker, s.forces_N);
     profile_.tracker += secondsSince(start);
+    guard(Stage::Tracker);
     start = Clock::now();
     world_->step(s.forces_N, h, 1);
     profile_.physics += secondsSince(start);
@@ -187,6 +241,7 @@ void Simulation::stepPhysics() {
   s.positions_m = world_->positions();
   s.velocities_m_per_s = world_->velocities();
   s.contacts = world_->contacts();
+  guard(Stage::Physics);
 }
 
 }  // namespace swarm::scenario

@@ -188,3 +188,57 @@ TEST(Simulation, SamplingFromAGridDensityFollowsIt) {
 
 }  // namespace
 }  // namespace swarm::scenario
+
+namespace swarm::scenario {
+namespace {
+
+// Each numerical guard fires: a NaN injected after a stage stops the run at once, naming the
+// step, the stage and the robot (or grid row).
+struct FaultCase {
+  PhysicsMode physics;
+  Stage stage;
+  const char* expected;  // substring of the message
+};
+
+class NumericalGuard : public ::testing::TestWithParam<FaultCase> {};
+
+TEST_P(NumericalGuard, FiresWithStepStageAndIndex) {
+  const FaultCase fault = GetParam();
+  ScenarioConfig c;
+  c.physics = fault.physics;
+  c.robots = 50;
+  Simulation simulation(c);
+  simulation.setStageHookForTesting([&](Stage stage, SimulationState& s) {
+    if (stage != fault.stage || s.steps < 2) return;
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    switch (stage) {
+      case Stage::Kde: s.p_hat(5, 7) = nan; break;
+      case Stage::Field: s.vy_m_per_s(9, 1) = nan; break;
+      case Stage::Sampling: s.velocity_targets_m_per_s(17, 0) = nan; break;
+      case Stage::Tracker: s.forces_N(17, 1) = nan; break;
+      case Stage::Physics: s.positions_m(17, 0) = nan; break;
+    }
+  });
+  simulation.advance();
+  try {
+    for (int k = 0; k < 5; ++k) simulation.advance();
+    FAIL() << "no guard fired";
+  } catch (const NumericalFault& error) {
+    const std::string message = error.what();
+    EXPECT_NE(message.find("step 2"), std::string::npos) << message;
+    EXPECT_NE(message.find(stageName(fault.stage)), std::string::npos) << message;
+    EXPECT_NE(message.find(fault.expected), std::string::npos) << message;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    EveryStage, NumericalGuard,
+    ::testing::Values(FaultCase{PhysicsMode::Box2d, Stage::Kde, "grid row 5"},
+                      FaultCase{PhysicsMode::Box2d, Stage::Field, "field vy at"},
+                      FaultCase{PhysicsMode::Box2d, Stage::Sampling, "robot 17"},
+                      FaultCase{PhysicsMode::Box2d, Stage::Tracker, "force at"},
+                      FaultCase{PhysicsMode::Box2d, Stage::Physics, "position at"},
+                      FaultCase{PhysicsMode::Ideal, Stage::Physics, "robot 17"}));
+
+}  // namespace
+}  // namespace swarm::scenario

@@ -1,9 +1,9 @@
 // The closed loop. SimulationModel is the validated, immutable description of a run;
 // SimulationState holds everything that changes, allocated once at construction.
 // One control period (advance) reads as the data flow:
-//   p_hat (of the current positions) -> feedback field -> velocity targets
-//   -> per substep: PD trackers -> forces (+ engine-side actuator noise) -> Box2D step
-//   -> positions -> p_hat, l2_error
+//   velocity targets -> per substep: PD trackers -> forces (+ engine-side actuator noise) -> Box2D step
+//   -> positions -> p_hat (KDE), l2_error -> feedback field -> velocity targets for the next period
+// so the state is always consistent: p_hat, the field and the targets belong to the current positions.
 #pragma once
 
 #include <swarm/common/rng.hpp>
@@ -16,6 +16,8 @@
 #include <swarm/scenario/config.hpp>
 
 #include <cstdint>
+#include <functional>
+#include <stdexcept>
 #include <memory>
 #include <string>
 #include <vector>
@@ -36,6 +38,16 @@ struct SimulationModel {
   double speed_limit_m_per_s = 0.0;       // effective limit (config, capped by Box2D's translation limit)
 };
 
+// The stages of one control period, for the profile, numerical guards and test hooks.
+enum class Stage { Kde, Field, Sampling, Tracker, Physics };
+const char* stageName(Stage stage);
+
+// Thrown when a NaN or inf appears: names the step, the stage and the robot (or grid cell).
+class NumericalFault : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 // Seconds spent per stage, accumulated over the run (like Box2D's b2Profile).
 struct StageProfile {
   double kde = 0, field = 0, sampling = 0, tracker = 0, physics = 0, total = 0;
@@ -49,10 +61,10 @@ struct SimulationState {
   PointArray velocity_targets_m_per_s;
   PointArray forces_N;
   GridField p_hat;                        // estimate of the current positions (m^-2)
-  GridField vx_m_per_s, vy_m_per_s;       // last field on the grid
+  GridField vx_m_per_s, vy_m_per_s;       // field of the current p_hat
   control::FieldScratch field_scratch;
   control::PdTrackerState tracker;
-  int limited_count = 0;                  // robots whose target was speed-limited last period
+  int limited_count = 0;                  // robots whose current target is speed-limited
   double l2_error = 0.0;                  // ||p_hat - p_star||_L2
   double mass = 0.0;                      // integral of p_hat over the arena
   engine::ContactStats contacts;
@@ -71,14 +83,20 @@ class Simulation {
   const StageProfile& profile() const { return profile_; }
   const std::vector<std::string>& warnings() const { return warnings_; }
 
+  // Test hook, called after every stage with the mutable state (fault injection). Empty in real runs.
+  using StageHook = std::function<void(Stage, SimulationState&)>;
+  void setStageHookForTesting(StageHook hook) { stage_hook_ = std::move(hook); }
+
  private:
-  void estimateDensity();
-  void stepPhysics();
+  void updateControl();  // positions -> p_hat -> field -> velocity targets
+  void stepPhysics();    // velocity targets -> trackers -> forces -> physics -> positions
+  void guard(Stage stage);  // stops the run at the first non-finite value the stage produced
 
   SimulationModel model_;
   SimulationState state_;
   StageProfile profile_;
   std::vector<std::string> warnings_;
+  StageHook stage_hook_;
   std::unique_ptr<control::KernelDensityEstimator> kde_;
   std::unique_ptr<engine::World> world_;            // box2d mode
   std::unique_ptr<engine::PointWorld> point_world_; // ideal mode

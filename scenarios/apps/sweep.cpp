@@ -1,0 +1,201 @@
+// sweep GRID.toml: every combination of a parameter grid times every seed, run as child processes
+// of a scenario executable on all local cores (and over MPI ranks when built with MPI), resumable,
+// aggregated into DIR/sweep.csv. See docs/sweeps.md.
+#include <swarm/common/types.hpp>
+#include <swarm/scenario/batch.hpp>
+#include <swarm/scenario/outputs.hpp>
+#include <swarm/scenario/run.hpp>
+
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+#include <thread>
+#include <vector>
+
+#ifdef SWARM_WITH_MPI
+#include <mpi.h>
+#endif
+
+namespace sc = swarm::scenario;
+namespace b = swarm::scenario::batch;
+
+namespace {
+
+const char* kUsage =
+    "usage: sweep GRID.toml [--jobs K] [--out DIR] [--dry-run]\n\n"
+    "Runs every combination of the [grid] table times every seed of GRID.toml, each as its own\n"
+    "scenario process (--quiet --set KEY=VALUE ...) with output in DIR/runs/<name>/, at most K at once\n"
+    "(default: all cores, divided among MPI ranks under mpirun). Finished runs are skipped on restart.\n"
+    "Writes DIR/sweep.csv (default DIR: out/sweep_<grid file stem>). See docs/sweeps.md.\n\n"
+    "  --jobs K     parallel runs on this machine (per MPI rank)\n"
+    "  --out DIR    output directory\n"
+    "  --dry-run    list the runs (and which are already done), run nothing\n\n"
+    "exit codes: 0 all runs ok, 1 some run failed, 2 bad input, 130/143 interrupted (restart to resume)\n";
+
+struct Options {
+  std::string grid_path, out_dir;
+  int jobs = 0;
+  bool dry_run = false;
+  bool help = false;
+};
+
+Options parseArgs(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    const auto value = [&](const std::string& flag) -> std::string {
+      if (a.rfind(flag + "=", 0) == 0) return a.substr(flag.size() + 1);
+      if (i + 1 >= argc) throw swarm::InputError(flag + " needs a value");
+      return argv[++i];
+    };
+    if (a == "--help" || a == "-h") o.help = true;
+    else if (a == "--dry-run") o.dry_run = true;
+    else if (a == "--out" || a.rfind("--out=", 0) == 0) o.out_dir = value("--out");
+    else if (a == "--jobs" || a.rfind("--jobs=", 0) == 0) {
+      const std::string v = value("--jobs");
+      char* end = nullptr;
+      const long k = std::strtol(v.c_str(), &end, 10);
+      if (v.empty() || *end != '\0' || k < 1 || k > 4096) throw swarm::InputError("--jobs = '" + v + "': expected an integer in 1..4096");
+      o.jobs = static_cast<int>(k);
+    } else if (a.rfind("--", 0) == 0) {
+      throw swarm::InputError("unknown option '" + a + "' (sweep takes --jobs, --out, --dry-run; scenario parameters go in the grid file)");
+    } else if (o.grid_path.empty()) {
+      o.grid_path = a;
+    } else {
+      throw swarm::InputError("unexpected argument '" + a + "' (one grid file only)");
+    }
+  }
+  if (!o.help && o.grid_path.empty()) throw swarm::InputError("no grid file given\n" + std::string(kUsage));
+  return o;
+}
+
+int sweepMain(int argc, char** argv, int rank, int ranks) {
+  const auto start = std::chrono::steady_clock::now();
+  const Options opt = parseArgs(argc, argv);
+  if (opt.help) {
+    if (rank == 0) std::fputs(kUsage, stdout);
+    return 0;
+  }
+  const b::GridFile grid = b::parseGridFile(opt.grid_path);
+  const std::string exe = b::findScenarioExecutable(grid.scenario, b::selfExecutablePath(argv[0]));
+  const std::vector<b::RunSpec> runs = b::expandGrid(grid);
+  const std::string out = opt.out_dir.empty()
+                              ? "out/sweep_" + std::filesystem::path(opt.grid_path).stem().string()
+                              : opt.out_dir;
+  const std::string runs_dir = out + "/runs";
+
+  // Every distinct combination is checked by the scenario itself (relations between parameters,
+  // targets that must exist, ...) before anything runs.
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    if (i > 0 && runs[i].varied == runs[i - 1].varied) continue;
+    auto args = b::runArguments(runs[i], runs_dir + "/" + runs[i].name);
+    args.push_back("--print-config");
+    std::string text;
+    const int code = b::runCapture(exe, args, &text);
+    if (code != 0) {
+      while (!text.empty() && text.back() == '\n') text.pop_back();
+      throw swarm::InputError("grid file '" + opt.grid_path + "': run '" + runs[i].name + "' is rejected by " +
+                              grid.scenario + ": " + text);
+    }
+  }
+
+  if (opt.dry_run) {
+    if (rank == 0) {
+      int done = 0;
+      for (const auto& r : runs) {
+        const std::string dir = runs_dir + "/" + r.name;
+        const bool complete = b::runIsComplete(dir, b::runArguments(r, dir));
+        done += complete;
+        std::printf("%s  %s\n", complete ? "done" : "todo", dir.c_str());
+      }
+      std::fprintf(stderr, "sweep: %zu runs (%d already done), dry run: nothing started\n", runs.size(), done);
+    }
+    return 0;
+  }
+
+  sc::makeWritableDirectory(runs_dir);
+  std::vector<b::RunSpec> mine;
+  for (std::size_t i = 0; i < runs.size(); ++i)
+    if (static_cast<int>(i % static_cast<std::size_t>(ranks)) == rank) mine.push_back(runs[i]);
+
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  b::PoolOptions pool;
+  pool.jobs = opt.jobs > 0 ? opt.jobs : std::max(1, cores / ranks);
+  pool.progress = rank == 0;
+  pool.progress_prefix = ranks > 1 ? "sweep[rank 0]" : "sweep";
+  const auto* stop = b::installStopHandlers();
+  b::PoolResult result = b::runPool(exe, mine, runs_dir, pool, stop);
+
+  int counts[6] = {result.total, result.skipped, result.succeeded, result.failed, result.not_started, result.stop_signal};
+#ifdef SWARM_WITH_MPI
+  if (ranks > 1) {
+    int sums[5] = {};
+    int sig = 0;
+    MPI_Reduce(counts, sums, 5, MPI_INT, MPI_SUM, 0, MPI_COMM_WORLD);
+    MPI_Allreduce(&counts[5], &sig, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+    int failed = 0;
+    MPI_Allreduce(&counts[3], &failed, 1, MPI_INT, MPI_SUM, MPI_COMM_WORLD);
+    for (int k = 0; k < 5; ++k) counts[k] = rank == 0 ? sums[k] : counts[k];
+    counts[3] = failed;
+    counts[5] = sig;
+    MPI_Barrier(MPI_COMM_WORLD);
+  }
+#endif
+  for (const auto& [name, log] : result.failures)
+    std::fprintf(stderr, "sweep: run %s failed; see %s\n", name.c_str(), log.c_str());
+
+  if (rank == 0) {
+    std::vector<b::RunFigures> figures;
+    for (const auto& r : runs) figures.push_back(b::readRunFigures(runs_dir + "/" + r.name));
+    sc::writeFileAtomically(out + "/sweep.csv", b::sweepCsv(runs, figures));
+    b::PoolResult total;
+    total.total = counts[0];
+    total.skipped = counts[1];
+    total.succeeded = counts[2];
+    total.failed = counts[3];
+    total.not_started = counts[4];
+    total.stop_signal = counts[5];
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::fprintf(stderr, "%s; table in %s/sweep.csv\n", b::finalLine("sweep", total, seconds).c_str(), out.c_str());
+  }
+  if (counts[5] != 0) return counts[5] == SIGTERM ? sc::kExitSigterm : sc::kExitSigint;
+  return counts[3] > 0 ? sc::kExitRuntimeError : sc::kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int rank = 0, ranks = 1;
+#ifdef SWARM_WITH_MPI
+  // Only initialise MPI under a launcher: a plain `sweep grid.toml` must not need an MPI runtime.
+  const bool under_mpi = std::getenv("OMPI_COMM_WORLD_SIZE") != nullptr || std::getenv("PMI_SIZE") != nullptr ||
+                         std::getenv("PMIX_RANK") != nullptr;
+  if (under_mpi) {
+    MPI_Init(&argc, &argv);
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+  }
+#endif
+  int code = 0;
+  try {
+    code = sweepMain(argc, argv, rank, ranks);
+  } catch (const swarm::InputError& error) {
+    if (rank == 0) std::fprintf(stderr, "sweep: error: %s\n", error.what());
+    code = sc::kExitBadInput;
+  } catch (const std::exception& error) {
+    std::fprintf(stderr, "sweep: error: %s\n", error.what());
+    code = sc::kExitRuntimeError;
+#ifdef SWARM_WITH_MPI
+    // The other ranks may be waiting in a collective: end them all (bad input, in contrast, is seen
+    // by every rank alike before any collective).
+    if (under_mpi && ranks > 1) MPI_Abort(MPI_COMM_WORLD, code);
+#endif
+  }
+#ifdef SWARM_WITH_MPI
+  if (under_mpi) MPI_Finalize();
+#endif
+  return code;
+}

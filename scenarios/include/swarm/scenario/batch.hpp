@@ -1,0 +1,145 @@
+// Batches of scenario runs (sweep, robustness): each run is a child process of a scenario
+// executable with its own output directory; a job pool keeps up to K of them in flight; results
+// are read back from the runs' summary.json and metrics.csv. Everything a batch knows about a run
+// is on disk, so a killed batch restarts where it stopped and MPI ranks need not talk.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <limits>
+#include <map>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace swarm::scenario::batch {
+
+// One parameter assignment, as passed to the scenario with --set KEY=VALUE.
+using Assignment = std::pair<std::string, std::string>;
+
+// One run of a batch.
+struct RunSpec {
+  std::string name;                       // directory name under DIR/runs/ (sanitised, unique)
+  std::vector<Assignment> varied;         // the grid / setting parameters (named in `name`)
+  std::vector<Assignment> fixed;          // the same for every run of the batch
+  std::uint64_t seed = 1;
+  std::string label;                      // grouping key (robustness setting), may be empty
+};
+
+// The grid file of `sweep`.
+struct GridFile {
+  std::string path;
+  std::string scenario;                   // executable name in the sweep's bin/ directory
+  std::vector<std::uint64_t> seeds;       // default {1}
+  std::vector<Assignment> fixed;          // [fixed]
+  std::vector<std::pair<std::string, std::vector<std::string>>> grid;  // [grid], keys sorted
+};
+
+// Parses and validates a grid file. Throws InputError naming the file and key: unknown parameter
+// (with a suggestion), empty or non-list grid entries, values out of range, keys a sweep controls
+// (seed, out, quiet, config), a missing or oddly named scenario.
+GridFile parseGridFile(const std::string& path);
+GridFile parseGridText(const std::string& text, const std::string& path);  // for tests
+
+// Every combination of the grid times every seed, sorted by name; varied = grid keys in order.
+std::vector<RunSpec> expandGrid(const GridFile& grid);
+
+// "alpha=0.03_radius=0.005_seed=1": characters other than [A-Za-z0-9._+=-] become '_', runs of
+// them are collapsed, and the result is at most 200 bytes (a hash suffix keeps long names unique).
+std::string runDirectoryName(const std::vector<Assignment>& varied, std::uint64_t seed);
+std::string sanitiseName(const std::string& text);
+// Makes names unique by appending "_2", "_3"... to later duplicates (after sanitising collisions).
+void makeNamesUnique(std::vector<RunSpec>& runs);
+
+// The scenario executable next to this one (argv[0] / /proc/self/exe). Throws InputError if absent.
+std::string findScenarioExecutable(const std::string& scenario, const std::string& self_path);
+std::string selfExecutablePath(const char* argv0);
+
+// Runs exe with args, waits, returns its exit status (128+signal if killed); stdout and stderr
+// together in *output. For quick queries such as --print-config.
+int runCapture(const std::string& executable, const std::vector<std::string>& args, std::string* output);
+
+// The command line of a run (without the executable path): --quiet --out DIR --set k=v ... --set seed=S.
+std::vector<std::string> runArguments(const RunSpec& run, const std::string& run_dir);
+
+// --- results ---------------------------------------------------------------------------------
+
+struct Summary {
+  bool interrupted = true;
+  double l2_error_initial = 0, l2_error_final = 0, wall_seconds = 0, realtime_factor = 0,
+         simulated_seconds = 0;
+};
+// Null if the file is absent or does not parse (a truncated or foreign file).
+std::optional<Summary> readSummary(const std::string& path);
+std::optional<Summary> parseSummary(const std::string& json_text);
+
+struct Metrics {
+  std::vector<std::string> columns;
+  std::map<std::string, std::vector<double>> values;  // column -> one value per row
+  std::size_t rows() const { return values.empty() ? 0 : values.begin()->second.size(); }
+  const std::vector<double>& column(const std::string& name) const;  // throws if absent
+};
+Metrics parseMetrics(const std::string& csv_text);     // throws std::runtime_error on malformed rows
+std::optional<Metrics> readMetrics(const std::string& path);  // null if absent / malformed
+
+// Mean of l2_error over the last 20% of the rows (at least one row).
+double plateau(const std::vector<double>& l2_error, double last_fraction = 0.2);
+// First t where l2_error <= factor * plateau; NaN if never.
+double timeToWithin(const std::vector<double>& t, const std::vector<double>& l2_error, double factor,
+                    double plateau_level);
+
+// Per-run figures for the tables.
+struct RunFigures {
+  std::string status = "missing";  // ok / failed / interrupted / missing
+  int exit_code = -1;              // of the last attempt recorded on disk, -1 if unknown
+  Summary summary;
+  static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  double plateau = kNaN, time_to_2x = kNaN, mean_contacts = kNaN, max_overlap = kNaN,
+         mean_limited_fraction = kNaN;
+  std::vector<double> t, l2_error;  // the run's error curve (for plots)
+};
+RunFigures readRunFigures(const std::string& run_dir);
+
+// True if run_dir holds a finished run of exactly these arguments (summary.json parses,
+// "interrupted": false, and the recorded command line matches).
+bool runIsComplete(const std::string& run_dir, const std::vector<std::string>& arguments);
+
+// --- the job pool ----------------------------------------------------------------------------
+
+struct PoolOptions {
+  int jobs = 0;                   // 0 = hardware_concurrency
+  bool progress = true;           // progress line on stderr (only when stderr is a terminal)
+  std::string progress_prefix = "sweep";
+};
+
+struct PoolResult {
+  int total = 0, skipped = 0, succeeded = 0, failed = 0, not_started = 0;
+  int stop_signal = 0;            // SIGINT / SIGTERM if interrupted
+  std::vector<std::pair<std::string, std::string>> failures;  // run name, log path
+};
+
+// Runs every run not already complete under runs_dir, at most `jobs` at once. Each child gets
+// stdout+stderr in runs_dir/<name>/log.txt, its command line in command.txt and its exit status in
+// exit_code.txt. A failure does not stop the others. *stop (set by a signal handler) is forwarded
+// to every child as that signal; the pool then stops launching and waits for the running ones.
+PoolResult runPool(const std::string& executable, const std::vector<RunSpec>& runs, const std::string& runs_dir,
+                   const PoolOptions& options, const std::atomic<int>* stop);
+
+// Installs SIGINT / SIGTERM handlers that set the returned flag (the signal number).
+const std::atomic<int>* installStopHandlers();
+
+// One-line outcome, printed always: "sweep: 4 runs: 2 run, 2 already done, 0 failed (12.3 s)".
+std::string finalLine(const std::string& prefix, const PoolResult& result, double seconds);
+
+// --- tables ----------------------------------------------------------------------------------
+
+std::string csvField(const std::string& text);  // quotes if needed
+std::string formatNumber(double value);         // shortest round-trip; "" for NaN
+// sweep.csv: name, varied keys (union, in order of first appearance), seed, status, exit_code, figures.
+std::string sweepCsv(const std::vector<RunSpec>& runs, const std::vector<RunFigures>& figures);
+
+// Mean and sample standard deviation (0 for a single value) of the finite values; NaN if none.
+std::pair<double, double> meanStd(const std::vector<double>& values);
+
+}  // namespace swarm::scenario::batch
