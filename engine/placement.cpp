@@ -1,1 +1,191 @@
-// placeholder
+#include "internal.hpp"
+
+#include <swarm/engine/placement.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <vector>
+
+namespace swarm::engine {
+namespace {
+
+using detail::formatNumber;
+using detail::formatPoint;
+
+// One robot may take this many candidates before placement gives up (random sequential
+// adsorption jams near area fraction 0.55, so crowded requests must fail in bounded time).
+constexpr int kMaxAttemptsPerRobot = 100000;
+// Grid on which the density's maximum (the rejection envelope) is estimated.
+constexpr int kEnvelopeGrid = 64;
+// Relative slack so that exactly touching discs and walls are not reported as overlaps.
+constexpr double kTouchTolerance = 1e-9;
+
+// Spatial hash over square cells of side 2 * max radius: any disc that can overlap a disc in
+// cell c has its centre in c or one of its 8 neighbours. Buckets are chained through next_.
+class SpatialHash {
+ public:
+  SpatialHash(double cell_m, int capacity) : cell_m_(cell_m), next_(capacity, -1) {
+    std::size_t buckets = 1;
+    while (buckets < 2 * static_cast<std::size_t>(capacity) + 16) buckets *= 2;
+    head_.assign(buckets, -1);
+  }
+
+  void insert(int index, const Vec2& p) {
+    int& head = head_[bucket(cellOf(p.x()), cellOf(p.y()))];
+    next_[index] = head;
+    head = index;
+  }
+
+  // Calls visit(j) for every inserted index in the 3 x 3 cells around p (maybe more, never fewer),
+  // stopping early and returning true as soon as visit returns true.
+  template <class Visit>
+  bool anyNear(const Vec2& p, Visit&& visit) const {
+    const long cx = cellOf(p.x());
+    const long cy = cellOf(p.y());
+    for (long dy = -1; dy <= 1; ++dy)
+      for (long dx = -1; dx <= 1; ++dx)
+        for (int j = head_[bucket(cx + dx, cy + dy)]; j >= 0; j = next_[j])
+          if (visit(j)) return true;
+    return false;
+  }
+
+ private:
+  long cellOf(double coordinate_m) const {
+    return static_cast<long>(std::floor(coordinate_m / cell_m_));
+  }
+  std::size_t bucket(long cx, long cy) const {
+    const auto h = static_cast<std::uint64_t>(cx) * 0x9E3779B97F4A7C15ull ^
+                   static_cast<std::uint64_t>(cy) * 0xC2B2AE3D27D4EB4Full;
+    return static_cast<std::size_t>((h ^ (h >> 29)) & (head_.size() - 1));
+  }
+
+  double cell_m_;
+  std::vector<int> head_;
+  std::vector<int> next_;
+};
+
+double maxRadius(const WorldDescription& description) {
+  double r = 0.0;
+  for (const RobotBody& robot : description.robots) r = std::max(r, robot.radius_m);
+  return r;
+}
+
+bool overlaps(const Vec2& a, double ra, const Vec2& b, double rb) {
+  const double contact_m = (ra + rb) * (1.0 - kTouchTolerance);
+  return (a - b).squaredNorm() < contact_m * contact_m;
+}
+
+double evaluateDensity(const PlacementDensity& density, const Vec2& p) {
+  const double value = density(p);
+  if (!std::isfinite(value) || value < 0.0)
+    throw InputError("placement density at " + formatPoint(p) + " = " + formatNumber(value) +
+                     ": must be finite and >= 0");
+  return value;
+}
+
+// Largest density value on a grid over the region robot centres can reach (the rejection
+// envelope). Sampling raises it if it meets a larger value, so a narrow peak between grid points
+// biases placement slightly rather than breaking it.
+double estimateDensityMax(const PlacementDensity& density, const Arena& arena) {
+  double max_value = 0.0;
+  for (int iy = 0; iy <= kEnvelopeGrid; ++iy)
+    for (int ix = 0; ix <= kEnvelopeGrid; ++ix) {
+      const Vec2 p(arena.width_m * ix / kEnvelopeGrid, arena.height_m * iy / kEnvelopeGrid);
+      max_value = std::max(max_value, evaluateDensity(density, p));
+    }
+  if (max_value <= 0.0)
+    throw InputError("placement density: zero on every point of a " +
+                     std::to_string(kEnvelopeGrid + 1) + " x " + std::to_string(kEnvelopeGrid + 1) +
+                     " grid over the arena; it must be positive somewhere");
+  return max_value;
+}
+
+}  // namespace
+
+PointArray sampleRobotPositions(const WorldDescription& description,
+                                const PlacementDensity& density, Rng& rng) {
+  validateDescription(description);
+  const Arena& arena = description.arena;
+  const int n = static_cast<int>(description.robots.size());
+  double envelope = density ? estimateDensityMax(density, arena) : 0.0;
+
+  // Largest robots first: they are the hardest to fit once the others are down.
+  std::vector<int> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    return description.robots[a].radius_m > description.robots[b].radius_m;
+  });
+
+  PointArray positions = PointArray::Zero(n, 2);
+  SpatialHash hash(2.0 * maxRadius(description), n);
+  for (int placed = 0; placed < n; ++placed) {
+    const int i = order[placed];
+    const double r = description.robots[i].radius_m;
+    bool found = false;
+    for (int attempt = 0; attempt < kMaxAttemptsPerRobot && !found; ++attempt) {
+      const Vec2 p(rng.uniform(r, arena.width_m - r), rng.uniform(r, arena.height_m - r));
+      if (density) {
+        const double value = evaluateDensity(density, p);
+        envelope = std::max(envelope, value);
+        if (rng.uniform() * envelope >= value) continue;
+      }
+      if (isInsideAnyObstacle(description, p, r)) continue;
+      const bool blocked = hash.anyNear(p, [&](int j) {
+        return overlaps(p, r, positions.row(j).transpose(), description.robots[j].radius_m);
+      });
+      if (blocked) continue;
+      positions.row(i) = p.transpose();
+      hash.insert(i, p);
+      found = true;
+    }
+    if (!found)
+      throw InputError("robot placement failed: placed " + std::to_string(placed) + " of " +
+                       std::to_string(n) + " robots; robot " + std::to_string(i) + " (radius " +
+                       formatNumber(r) + " m) found no free spot in " +
+                       std::to_string(kMaxAttemptsPerRobot) +
+                       " attempts (too many robots for the free area, or the density's support "
+                       "is too small)");
+  }
+  return positions;
+}
+
+void checkRobotPositions(const WorldDescription& description, const PointArray& positions_m) {
+  validateDescription(description);
+  const Arena& arena = description.arena;
+  const int n = static_cast<int>(description.robots.size());
+  if (positions_m.rows() != n)
+    throw InputError("robot positions: " + std::to_string(positions_m.rows()) +
+                     " rows, the description has " + std::to_string(n) + " robots");
+  SpatialHash hash(2.0 * maxRadius(description), n);
+  for (int i = 0; i < n; ++i) {
+    const Vec2 p = positions_m.row(i).transpose();
+    const double r = description.robots[i].radius_m;
+    const std::string robot = "robot " + std::to_string(i) + " at " + formatPoint(p) + " m";
+    if (!p.allFinite()) throw InputError(robot + ": position must be finite");
+    const double slack = kTouchTolerance * r;
+    if (p.x() < r - slack || p.x() > arena.width_m - r + slack || p.y() < r - slack ||
+        p.y() > arena.height_m - r + slack)
+      throw InputError(robot + " (radius " + formatNumber(r) +
+                       " m): the disc must lie inside the arena [0, " +
+                       formatNumber(arena.width_m) + "] x [0, " + formatNumber(arena.height_m) +
+                       "] m");
+    for (std::size_t k = 0; k < description.obstacles.size(); ++k)
+      if (isInsideObstacle(description.obstacles[k], p, r - slack))
+        throw InputError(robot + " (radius " + formatNumber(r) + " m) overlaps obstacles[" +
+                         std::to_string(k) + "]");
+    int other = -1;
+    hash.anyNear(p, [&](int j) {
+      if (!overlaps(p, r, positions_m.row(j).transpose(), description.robots[j].radius_m))
+        return false;
+      other = j;
+      return true;
+    });
+    if (other >= 0)
+      throw InputError(robot + " (radius " + formatNumber(r) + " m) overlaps robot " +
+                       std::to_string(other));
+    hash.insert(i, p);
+  }
+}
+
+}  // namespace swarm::engine
