@@ -72,19 +72,5 @@ TEST(SnapshotFigure, OneColumnPerSnapshot) {
 }
 
 // Regenerates the images in docs/: SWARM_RENDER_DOC_DIR=docs/images ./render_tests --gtest_filter=*Docs*
-TEST(Docs, WriteExampleImages) {
-  const char* dir = std::getenv("SWARM_RENDER_DOC_DIR");
-  if (!dir) GTEST_SKIP() << "set SWARM_RENDER_DOC_DIR to write the documentation images";
-  const auto t = times(1500, 0.02);
-  writeErrorPlot(std::string(dir) + "/error_plot.png", t, decay(t), "Convergence of the density error (N = 1024)");
-  std::vector<Snapshot> snaps;
-  for (double ts : {0.0, 1.0, 3.0, 10.0}) snaps.push_back(testing::makeDemoSnapshot(1024, ts));
-  writeSnapshotFigure(std::string(dir) + "/snapshot_figure.png", snaps, 240);
-  Renderer renderer(960, 540);
-  writePng(std::string(dir) + "/frame.png", renderer.renderFrame(testing::makeDemoSnapshot(1024, 2.0, true), Layout{}));
-  writePng(std::string(dir) + "/frame_2x2.png",
-           renderer.renderFrame(testing::makeDemoSnapshot(1024, 2.0, true), parseLayout("swarm,density/target,field")));
-}
-
 }  // namespace
 }  // namespace swarm::render
