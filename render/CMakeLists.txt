@@ -14,3 +14,6 @@ target_include_directories(swarm_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inclu
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(swarm_render PUBLIC swarm_common
   PRIVATE swarm_warnings PkgConfig::OSMESA PkgConfig::STB ZLIB::ZLIB Threads::Threads)
+
+# Multi-curve charts with bands and a legend (the batch tools' compare.png).
+target_sources(swarm_render PRIVATE line_plot.cpp)

@@ -743,9 +743,13 @@ std::string csvField(const std::string& text) {
 std::string formatNumber(double value) {
   if (std::isnan(value)) return "";
   if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
+  // The shortest %g text that reads back exactly ("0.0005", not to_chars' "5e-04").
   char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, value);
-  return std::string(buf, r.ptr);
+  for (int precision = 1; precision <= 17; ++precision) {
+    std::snprintf(buf, sizeof buf, "%.*g", precision, value);
+    if (std::strtod(buf, nullptr) == value) break;
+  }
+  return buf;
 }
 
 std::string sweepCsv(const std::vector<RunSpec>& runs, const std::vector<RunFigures>& figures) {

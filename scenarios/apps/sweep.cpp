@@ -29,7 +29,7 @@ const char* kUsage =
     "Runs every combination of the [grid] table times every seed of GRID.toml, each as its own\n"
     "scenario process (--quiet --set KEY=VALUE ...) with output in DIR/runs/<name>/, at most K at once\n"
     "(default: all cores, divided among MPI ranks under mpirun). Finished runs are skipped on restart.\n"
-    "Writes DIR/sweep.csv (default DIR: out/sweep_<grid file stem>). See docs/sweeps.md.\n\n"
+    "Writes DIR/sweep.csv (default DIR: out/<grid file stem>). See docs/sweeps.md.\n\n"
     "  --jobs K     parallel runs on this machine (per MPI rank)\n"
     "  --out DIR    output directory\n"
     "  --dry-run    list the runs (and which are already done), run nothing\n\n"
@@ -80,10 +80,15 @@ int sweepMain(int argc, char** argv, int rank, int ranks) {
     return 0;
   }
   const b::GridFile grid = b::parseGridFile(opt.grid_path);
-  const std::string exe = b::findScenarioExecutable(grid.scenario, b::selfExecutablePath(argv[0]));
+  std::string exe;
+  try {
+    exe = b::findScenarioExecutable(grid.scenario, b::selfExecutablePath(argv[0]));
+  } catch (const swarm::InputError& error) {
+    throw swarm::InputError("grid file '" + opt.grid_path + "': 'scenario': " + error.what());
+  }
   const std::vector<b::RunSpec> runs = b::expandGrid(grid);
   const std::string out = opt.out_dir.empty()
-                              ? "out/sweep_" + std::filesystem::path(opt.grid_path).stem().string()
+                              ? "out/" + std::filesystem::path(opt.grid_path).stem().string()
                               : opt.out_dir;
   const std::string runs_dir = out + "/runs";
 

@@ -1,0 +1,106 @@
+#!/usr/bin/env bash
+# sweep and robustness end to end on tiny runs (64 robots, 0.4 s): every combination runs once,
+# a restart runs nothing, a deleted run is rerun, failures are reported, the MPI path (if built and
+# mpirun exists) gives the same table, and robustness' report agrees with its runs' own summaries.
+# Usage: sweep_cli_test.sh BIN_DIR (holding sweep, robustness, transport)
+set -u
+bin=$(realpath "$1")
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+failures=0
+fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
+ok() { echo "ok: $*"; }
+
+cat > "$work/grid.toml" <<'TOML'
+scenario = "transport"
+seeds = [1, 2]
+[fixed]
+duration = 0.4
+robots = 64
+[grid]
+alpha = [0.02, 0.04]
+TOML
+
+# 1. Four runs, in their own directories.
+err=$("$bin/sweep" "$work/grid.toml" --out "$work/s" 2>&1); rc=$?
+[[ $rc -eq 0 && "$err" == *"4 runs: 4 ran, 0 already done, 0 failed"* ]] && ok "first sweep: $err" || fail "first sweep rc=$rc: $err"
+for run in alpha=0.02_seed=1 alpha=0.02_seed=2 alpha=0.04_seed=1 alpha=0.04_seed=2; do
+  [[ -s "$work/s/runs/$run/summary.json" && -f "$work/s/runs/$run/log.txt" ]] || fail "no summary/log in runs/$run"
+done
+# 2. A restart runs nothing.
+err=$("$bin/sweep" "$work/grid.toml" --out "$work/s" 2>&1); rc=$?
+[[ $rc -eq 0 && "$err" == *"0 ran, 4 already done"* ]] && ok "restart: $err" || fail "restart rc=$rc: $err"
+# 3. A deleted run is rerun, and only that one; so is one whose summary says interrupted.
+rm -rf "$work/s/runs/alpha=0.04_seed=1"
+sed -i 's/"interrupted": false/"interrupted": true/' "$work/s/runs/alpha=0.02_seed=2/summary.json"
+err=$("$bin/sweep" "$work/grid.toml" --out "$work/s" 2>&1); rc=$?
+[[ $rc -eq 0 && "$err" == *"2 ran, 2 already done"* ]] && ok "rerun of a deleted and an interrupted run: $err" || fail "rerun rc=$rc: $err"
+[[ -s "$work/s/runs/alpha=0.04_seed=1/summary.json" ]] || fail "deleted run not rerun"
+# 4. sweep.csv: header and 4 ok rows.
+csv="$work/s/sweep.csv"
+header="name,alpha,seed,status,exit_code,l2_error_initial,l2_error_final,plateau,time_to_2x_plateau,wall_seconds,realtime_factor,mean_contacts,max_overlap,mean_limited_fraction"
+[[ "$(head -1 "$csv")" == "$header" ]] && ok "sweep.csv header" || fail "sweep.csv header: $(head -1 "$csv")"
+rows=$(tail -n +2 "$csv" | awk -F, '$4 == "ok" && $7 != "" && NF == 14' | wc -l)
+[[ $rows -eq 4 && $(wc -l < "$csv") -eq 5 ]] && ok "sweep.csv has 4 ok rows" || fail "sweep.csv: $(cat "$csv")"
+# l2_error_final in the table is the run's own.
+want=$(grep -o '"l2_error_final": [^,]*' "$work/s/runs/alpha=0.04_seed=2/summary.json" | awk '{print $2 + 0}')
+got=$(awk -F, '$1 == "alpha=0.04_seed=2" {print $7 + 0}' "$csv")
+[[ -n "$want" && "$want" == "$got" ]] && ok "sweep.csv l2_error_final = summary's ($got)" || fail "l2_error_final $got != $want"
+
+# 5. Bad input: exit 2 naming file and key, nothing run.
+printf 'scenario = "transport"\n[grid]\nalpah = [1]\n' > "$work/bad.toml"
+err=$("$bin/sweep" "$work/bad.toml" --out "$work/bad" 2>&1); rc=$?
+[[ $rc -eq 2 && "$err" == *"bad.toml"*"'alpah' (did you mean 'alpha'?)"* && ! -e "$work/bad" ]] && ok "bad key: $err" || fail "bad key rc=$rc: $err"
+printf 'scenario = "nosuch"\n[grid]\nalpha = [1]\n' > "$work/bad2.toml"
+err=$("$bin/sweep" "$work/bad2.toml" --out "$work/bad" 2>&1); rc=$?
+[[ $rc -eq 2 && "$err" == *"'scenario'"*"nosuch"* ]] && ok "unknown scenario: $err" || fail "unknown scenario rc=$rc: $err"
+
+# 6. A failing run is reported with its log and does not stop the others; exit 1.
+cat > "$work/fail.toml" <<TOML
+scenario = "transport"
+[fixed]
+duration = 0.2
+robots = 64
+[grid]
+target = ["two-blobs", "image:$work/absent.png"]
+TOML
+err=$("$bin/sweep" "$work/fail.toml" --out "$work/f" 2>&1); rc=$?
+[[ $rc -eq 1 && "$err" == *"failed; see $work/f/runs/"*"/log.txt"* && "$err" == *"1 failed"* ]] && ok "failure reported" || fail "failure rc=$rc: $err"
+[[ $(grep -c ',ok,' "$work/f/sweep.csv") -eq 1 && $(grep -c ',failed,2,' "$work/f/sweep.csv") -eq 1 ]] || fail "fail sweep.csv: $(cat "$work/f/sweep.csv")"
+
+# 7. MPI: the same grid over 2 ranks gives the same deterministic columns.
+if command -v mpirun > /dev/null && ldd "$bin/sweep" | grep -q libmpi; then
+  err=$(mpirun --allow-run-as-root --oversubscribe -np 2 "$bin/sweep" "$work/grid.toml" --out "$work/m" 2>&1); rc=$?
+  cut -d, -f1-7 "$csv" > "$work/local.cols"
+  cut -d, -f1-7 "$work/m/sweep.csv" > "$work/mpi.cols" 2> /dev/null
+  if [[ $rc -eq 0 ]] && cmp -s "$work/local.cols" "$work/mpi.cols"; then ok "MPI sweep.csv matches the local one"
+  else fail "MPI rc=$rc: $err"; diff "$work/local.cols" "$work/mpi.cols"; fi
+else
+  echo "skip: MPI path (no mpirun or sweep built without MPI)"
+fi
+
+# 8. robustness: 4 settings x 2 seeds; the report's numbers are the runs' own.
+err=$("$bin/robustness" --seeds 2 --duration 0.4 --set robots=64 --out "$work/r" 2>&1); rc=$?
+[[ $rc -eq 0 && "$err" == *"8 runs: 8 ran"* ]] && ok "robustness: $err" || fail "robustness rc=$rc: $err"
+rep="$work/r/report.csv"
+[[ "$(head -1 "$rep")" == "setting,physics,radius_m,area_fraction,sigma,seeds_ok,seeds,final_l2_mean,final_l2_std,time_to_2x_plateau_mean,time_to_2x_plateau_std,plateau_mean,plateau_std,mean_contacts_mean,mean_contacts_std,max_overlap_mean,max_overlap_std,max_overlap_over_radius_mean,max_overlap_over_radius_std,mean_limited_fraction_mean,mean_limited_fraction_std" ]] \
+  && ok "report.csv header" || fail "report.csv header: $(head -1 "$rep")"
+settings=$(tail -n +2 "$rep" | cut -d, -f1 | tr '\n' ' ')
+[[ "$settings" == "ideal box2d_r=0.02 box2d_r=0.04 box2d_r=0.048 " ]] && ok "settings: $settings" || fail "settings: $settings"
+# area fraction N pi r^2 / A for r = 0.02 at N = 64: 0.0804
+awk -F, '$1 == "box2d_r=0.02" { exit !($4 > 0.0803 && $4 < 0.0806 && $6 == 2) }' "$rep" || fail "area fraction / seeds_ok: $(grep box2d_r=0.02, "$rep")"
+for setting in "ideal:physics=ideal" "box2d_r=0.04:physics=box2d_radius=0.04"; do
+  name=${setting%%:*} dir=${setting#*:}
+  mean=$(for s in 1 2; do grep -o '"l2_error_final": [^,]*' "$work/r/runs/${dir}_seed=$s/summary.json"; done |
+         awk '{ sum += $2 } END { printf "%.9g", sum / NR }')
+  got=$(awk -F, -v n="$name" '$1 == n { printf "%.9g", $8 }' "$rep")
+  [[ -n "$mean" && "$mean" == "$got" ]] && ok "$name final_l2_mean = mean of its summaries ($got)" || fail "$name final_l2_mean $got != $mean"
+done
+[[ -s "$work/r/compare.png" && $(grep -c '^| box2d' "$work/r/report.md") -eq 3 ]] && ok "report.md and compare.png" || fail "report.md / compare.png"
+err=$("$bin/robustness" --seeds 2 --duration 0.4 --set robots=64 --out "$work/r" 2>&1); rc=$?
+[[ $rc -eq 0 && "$err" == *"0 ran, 8 already done"* ]] && ok "robustness restart runs nothing" || fail "robustness restart: $err"
+err=$("$bin/robustness" --set radius=0.1 2>&1); rc=$?
+[[ $rc -eq 2 && "$err" == *"set by robustness"* ]] && ok "robustness --set radius refused" || fail "robustness --set radius rc=$rc: $err"
+
+[[ $failures -eq 0 ]] && echo "all sweep/robustness CLI checks passed" || echo "$failures failure(s)"
+exit $((failures > 0))
