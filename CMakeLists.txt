@@ -26,6 +26,9 @@ if(SWARM_SANITIZE)
   target_compile_options(swarm_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
     -fno-sanitize-recover=undefined)
   target_link_options(swarm_warnings INTERFACE -fsanitize=address,undefined)
+  # GCC's flow analysis sees through the sanitizer instrumentation badly and reports false
+  # -Wmaybe-uninitialized on std::variant moves; the Release build keeps the warning as an error.
+  target_compile_options(swarm_warnings INTERFACE $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
