@@ -4,6 +4,8 @@
 // reflected kernels. The fast path exploits that and truncates each 1-D kernel.
 #include <swarm/control/kde.hpp>
 
+#include <swarm/common/parallel.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -121,17 +123,147 @@ void estimateDensityExact(const Grid& grid, double bandwidth_m, const PointArray
   applyPositiveFloor(grid, density_out);
 }
 
+namespace {
+
+// Truncated: robots per chunk and the most chunks (a function of N only: results do not depend on
+// the thread count). N <= 4096 is one chunk: bitwise the original serial loop.
+constexpr long long kTruncatedRobotsPerChunk = 4096;
+constexpr int kTruncatedMaxChunks = 8;
+// Binned: robots per binning chunk, and the most chunks (each holds its own bin grid).
+constexpr long long kBinnedRobotsPerChunk = 32768;
+constexpr int kBinnedMaxChunks = 8;
+// Rows of the output per chunk in the convolution and reduction passes (independent rows).
+constexpr int kRowsPerChunk = 8;
+
+// Cost model, in "multiply-adds", calibrated with tests/benchmarks/loop_bench (BM_Kde*): a
+// truncated robot costs its window plus ~6 exps per axis, a binned robot ~ 16 (4 scattered adds,
+// floor, clamp), the convolution its two banded passes.
+constexpr double kTruncatedOverheadPerRobot = 120.0;
+constexpr double kBinnedCostPerRobot = 16.0;
+
+int windowCells(double reach_m, double d_m, int n) {
+  return std::min(n, static_cast<int>(std::floor(2.0 * reach_m / d_m)) + 1);
+}
+
+// sup over |u| of [max over r in [|u| - D, |u| + D] of max(1, r^2) exp(-r^2 / 2)] / exp(-|u|^2 / 4):
+// the envelope constant A of docs/performance.md (bilinear interpolation error of the kernel
+// over a bin of half-diagonal D bandwidths, against a Gaussian of bandwidth sqrt(2) h).
+double binningEnvelopeConstant(double d_bw) {
+  const auto e = [](double r) { return std::max(1.0, r * r) * std::exp(-0.5 * r * r); };
+  double a = 0.0;
+  // Beyond |u| = 16 the ratio is below 1e-20 for any bin of at most a bandwidth.
+  for (int iu = 0; iu <= 1600; ++iu) {
+    const double u = iu * 1e-2;  // the ratio at u' in [u, u + 0.01] is at most this one's
+    const double lo = std::max(0.0, u - d_bw), hi = u + 1e-2 + d_bw;
+    double sup = 0.0;
+    if (lo >= std::sqrt(2.0)) {
+      sup = e(lo);  // decreasing beyond sqrt 2
+    } else {
+      // |d/dr e| <= 1, so samples at spacing (hi - lo) / 64 miss at most half of that.
+      for (int k = 0; k <= 64; ++k) sup = std::max(sup, e(lo + (hi - lo) * k / 64.0));
+      sup += 0.5 * (hi - lo) / 64.0;
+    }
+    a = std::max(a, sup / std::exp(-0.25 * (u + 1e-2) * (u + 1e-2)));
+  }
+  return a;
+}
+
+}  // namespace
+
 KernelDensityEstimator::KernelDensityEstimator(const Grid& grid, double bandwidth_m,
-                                               int max_robots)
-    : grid_(grid), bandwidth_m_(bandwidth_m) {
+                                               int max_robots, KdeOptions options)
+    : grid_(grid), bandwidth_m_(bandwidth_m), options_(options) {
   validateGrid(grid);
   requireBandwidth(bandwidth_m);
   if (max_robots < 0)
     throw InputError("KDE max_robots = " + std::to_string(max_robots) + ": must be >= 0");
+  if (options.bin_refinement < 1 || options.bin_refinement > 64)
+    throw InputError("KDE bin_refinement = " + std::to_string(options.bin_refinement) +
+                     ": must be 1 to 64");
   max_robots_ = max_robots;
-  // One robot's 1-D weights at a time: the scratch is per axis, independent of N.
-  scratch_x_.assign(static_cast<std::size_t>(grid.nx), 0.0);
-  scratch_y_.assign(static_cast<std::size_t>(grid.ny), 0.0);
+  const double reach_m = kTruncationBandwidths * bandwidth_m;
+  const int wx = windowCells(reach_m, grid.dx(), grid.nx);
+  const int wy = windowCells(reach_m, grid.dy(), grid.ny);
+  truncated_cost_per_robot_ = static_cast<double>(wx) * wy + kTruncatedOverheadPerRobot;
+  nbx_ = options.bin_refinement * grid.nx + 1;
+  nby_ = options.bin_refinement * grid.ny + 1;
+  const int tx = windowCells(reach_m, grid.dx() / options.bin_refinement, nbx_);
+  const int ty = windowCells(reach_m, grid.dy() / options.bin_refinement, nby_);
+  binned_fixed_cost_ = static_cast<double>(grid.ny) * nbx_ * ty +
+                       static_cast<double>(grid.ny) * grid.nx * tx +
+                       2.0 * static_cast<double>(nbx_) * nby_;
+
+  binned_bound_ = computeBinnedBound();
+  // Scratch for the largest N this estimator accepts, so estimate() never allocates.
+  truncated_chunks_ = chunkCount(max_robots, kTruncatedRobotsPerChunk, kTruncatedMaxChunks);
+  const bool may_truncate = options.method != KdeMethod::Binned;
+  const int t_chunks = may_truncate ? truncated_chunks_ : 0;
+  scratch_x_.assign(static_cast<std::size_t>(std::max(1, t_chunks) * grid.nx), 0.0);
+  scratch_y_.assign(static_cast<std::size_t>(std::max(1, t_chunks) * grid.ny), 0.0);
+  partial_grids_.assign(
+      static_cast<std::size_t>(std::max(0, t_chunks - 1)) * grid.nx * grid.ny, 0.0);
+  chunk_counts_.assign(static_cast<std::size_t>(std::max(kTruncatedMaxChunks, kBinnedMaxChunks)), 0);
+  if (methodFor(max_robots) == KdeMethod::Binned || options.method == KdeMethod::Binned)
+    buildBinnedKernels();
+}
+
+void KernelDensityEstimator::buildBinnedKernels() {
+  binned_chunks_ = chunkCount(max_robots_, kBinnedRobotsPerChunk, kBinnedMaxChunks);
+  bins_.assign(static_cast<std::size_t>(binned_chunks_) * nbx_ * nby_, 0.0);
+  row_scratch_.assign(static_cast<std::size_t>(grid_.ny) * nbx_, 0.0);
+  const double reach_m = kTruncationBandwidths * bandwidth_m_;
+  const double h = bandwidth_m_;
+  // Weight of bin node k (at k * delta) for cell i: the truncated reflected 1-D kernel.
+  const auto build = [&](int n_cells, double d_cell, int n_nodes, double extent,
+                         std::vector<int>& lo, std::vector<int>& len, std::vector<double>& w,
+                         std::vector<int>& off) {
+    const double delta = d_cell / options_.bin_refinement;
+    lo.assign(static_cast<std::size_t>(n_cells), 0);
+    len.assign(static_cast<std::size_t>(n_cells), 0);
+    off.assign(static_cast<std::size_t>(n_cells), 0);
+    w.clear();
+    for (int i = 0; i < n_cells; ++i) {
+      const double c = (i + 0.5) * d_cell;
+      const int k0 = std::max(0, static_cast<int>(std::ceil((c - reach_m) / delta)));
+      const int k1 = std::min(n_nodes - 1, static_cast<int>(std::floor((c + reach_m) / delta)));
+      lo[i] = k0;
+      len[i] = k1 - k0 + 1;
+      off[i] = static_cast<int>(w.size());
+      for (int k = k0; k <= k1; ++k) {
+        const double b = k * delta;
+        double sum = 0.0;
+        for (const double image : {b, -b, 2.0 * extent - b}) {
+          const double u = (c - image) / h;
+          if (std::abs(c - image) <= reach_m) sum += std::exp(-0.5 * u * u);
+        }
+        w.push_back(sum);
+      }
+    }
+  };
+  build(grid_.nx, grid_.dx(), nbx_, grid_.width_m, band_x_lo_, band_x_len_, kernel_x_, kernel_x_off_);
+  build(grid_.ny, grid_.dy(), nby_, grid_.height_m, band_y_lo_, band_y_len_, kernel_y_, kernel_y_off_);
+}
+
+KdeMethod KernelDensityEstimator::methodFor(Eigen::Index n) const {
+  if (options_.method != KdeMethod::Auto) return options_.method;
+  if (binnedRelativeErrorBound() > kKdeAutoBinnedMaxError) return KdeMethod::Truncated;
+  const double nd = static_cast<double>(n);
+  return nd * kBinnedCostPerRobot + binned_fixed_cost_ < nd * truncated_cost_per_robot_
+             ? KdeMethod::Binned
+             : KdeMethod::Truncated;
+}
+
+double KernelDensityEstimator::binnedRelativeErrorBound() const { return binned_bound_; }
+
+double KernelDensityEstimator::computeBinnedBound() const {
+  const double h = bandwidth_m_;
+  const double dbx = grid_.dx() / options_.bin_refinement;
+  const double dby = grid_.dy() / options_.bin_refinement;
+  const double d_bw = std::sqrt(dbx * dbx + dby * dby) / h;  // bin diagonal, in bandwidths
+  const double cached_a = binningEnvelopeConstant(d_bw);
+  // grid max vs continuous sup of the estimate (exact for one cluster at a cell corner)
+  const double rho = std::exp((grid_.dx() * grid_.dx() + grid_.dy() * grid_.dy()) / (8.0 * h * h));
+  return (dbx * dbx + dby * dby) / (8.0 * h * h) * cached_a * 2.0 * rho + kKdeRelativeErrorBound;
 }
 
 void KernelDensityEstimator::estimate(const PointArray& positions_m, GridField& density_out,
@@ -145,32 +277,14 @@ void KernelDensityEstimator::estimate(const PointArray& positions_m, GridField& 
                      " entries for " + std::to_string(n) + " robots");
   if (density_out.rows() != grid_.ny || density_out.cols() != grid_.nx)
     density_out.resize(grid_.ny, grid_.nx);  // first call only
-  density_out.setZero();
 
-  const double reach_m = kTruncationBandwidths * bandwidth_m_;
-  const double dx = grid_.dx(), dy = grid_.dy();
-  double* const wx = scratch_x_.data();
-  double* const wy = scratch_y_.data();
   Eigen::Index counted = 0;
-  for (Eigen::Index i = 0; i < n; ++i) {
-    if (active != nullptr && (*active)[static_cast<std::size_t>(i)] == 0) continue;
-    ++counted;
-    const double x = clampToArena(positions_m(i, 0), grid_.width_m, i);
-    const double y = clampToArena(positions_m(i, 1), grid_.height_m, i);
-    int x0 = 0, y0 = 0;
-    const int nwx = fillReflectedWeights(x, dx, grid_.nx, grid_.width_m, bandwidth_m_, reach_m,
-                                         wx, x0);
-    const int nwy = fillReflectedWeights(y, dy, grid_.ny, grid_.height_m, bandwidth_m_,
-                                         reach_m, wy, y0);
-    // The outer product wy wx^T into the window; scratch and output never alias.
-    const double* __restrict__ wxr = wx;
-    for (int ky = 0; ky < nwy; ++ky) {
-      double* __restrict__ row =
-          density_out.data() + static_cast<Eigen::Index>(y0 + ky) * grid_.nx + x0;
-      const double wyk = wy[ky];
-      for (int kx = 0; kx < nwx; ++kx) row[kx] += wyk * wxr[kx];
-    }
-  }
+  last_method_ = methodFor(n);
+  if (last_method_ == KdeMethod::Binned)
+    estimateBinned(positions_m, density_out, active, counted);
+  else
+    estimateTruncated(positions_m, density_out, active, counted);
+
   if (counted == 0) {
     density_out.setConstant(1.0 / (grid_.width_m * grid_.height_m));
     return;
@@ -178,6 +292,138 @@ void KernelDensityEstimator::estimate(const PointArray& positions_m, GridField& 
   density_out *= 1.0 / (2.0 * std::numbers::pi * static_cast<double>(counted) * bandwidth_m_ *
                         bandwidth_m_);
   applyPositiveFloor(grid_, density_out);
+}
+
+void KernelDensityEstimator::estimateTruncated(const PointArray& positions_m,
+                                               GridField& density_out,
+                                               const std::vector<unsigned char>* active,
+                                               Eigen::Index& counted) {
+  const Eigen::Index n = positions_m.rows();
+  const int chunks = chunkCount(n, kTruncatedRobotsPerChunk, kTruncatedMaxChunks);
+  const int cells = grid_.nx * grid_.ny;
+  const double reach_m = kTruncationBandwidths * bandwidth_m_;
+  const double dx = grid_.dx(), dy = grid_.dy();
+  density_out.setZero();
+  const auto chunk = [&](int c) {
+    const Eigen::Index begin = n * c / chunks, end = n * (c + 1) / chunks;
+    double* const out = c == 0 ? density_out.data()
+                               : partial_grids_.data() + static_cast<std::size_t>(c - 1) * cells;
+    if (c != 0) std::fill(out, out + cells, 0.0);
+    double* const wx = scratch_x_.data() + static_cast<std::size_t>(c) * grid_.nx;
+    double* const wy = scratch_y_.data() + static_cast<std::size_t>(c) * grid_.ny;
+    Eigen::Index here = 0;
+    for (Eigen::Index i = begin; i < end; ++i) {
+      if (active != nullptr && (*active)[static_cast<std::size_t>(i)] == 0) continue;
+      ++here;
+      const double x = clampToArena(positions_m(i, 0), grid_.width_m, i);
+      const double y = clampToArena(positions_m(i, 1), grid_.height_m, i);
+      int x0 = 0, y0 = 0;
+      const int nwx = fillReflectedWeights(x, dx, grid_.nx, grid_.width_m, bandwidth_m_, reach_m,
+                                           wx, x0);
+      const int nwy = fillReflectedWeights(y, dy, grid_.ny, grid_.height_m, bandwidth_m_,
+                                           reach_m, wy, y0);
+      // The outer product wy wx^T into the window; scratch and output never alias.
+      const double* __restrict__ wxr = wx;
+      for (int ky = 0; ky < nwy; ++ky) {
+        double* __restrict__ row = out + static_cast<Eigen::Index>(y0 + ky) * grid_.nx + x0;
+        const double wyk = wy[ky];
+        for (int kx = 0; kx < nwx; ++kx) row[kx] += wyk * wxr[kx];
+      }
+    }
+    chunk_counts_[static_cast<std::size_t>(c)] = here;
+  };
+  ThreadPool& pool = defaultThreadPool();
+  pool.run(chunks, chunk);
+  for (int c = 0; c < chunks; ++c) counted += chunk_counts_[static_cast<std::size_t>(c)];
+  if (chunks > 1) {
+    // Fixed-order reduction: every cell sums chunk 0, 1, 2, ... whatever thread runs it.
+    const int row_chunks = (grid_.ny + kRowsPerChunk - 1) / kRowsPerChunk;
+    pool.run(row_chunks, [&](int rc) {
+      const int r0 = rc * kRowsPerChunk, r1 = std::min(grid_.ny, r0 + kRowsPerChunk);
+      double* const out = density_out.data();
+      for (int c = 1; c < chunks; ++c) {
+        const double* src = partial_grids_.data() + static_cast<std::size_t>(c - 1) * cells;
+        for (int k = r0 * grid_.nx; k < r1 * grid_.nx; ++k) out[k] += src[k];
+      }
+    });
+  }
+}
+
+void KernelDensityEstimator::estimateBinned(const PointArray& positions_m, GridField& density_out,
+                                            const std::vector<unsigned char>* active,
+                                            Eigen::Index& counted) {
+  if (kernel_x_.empty())
+    throw InputError("KDE: binned estimate on an estimator whose scratch was not built for it");
+  const Eigen::Index n = positions_m.rows();
+  const int chunks = chunkCount(n, kBinnedRobotsPerChunk, kBinnedMaxChunks);
+  const std::size_t nodes = static_cast<std::size_t>(nbx_) * nby_;
+  const double inv_dbx = options_.bin_refinement / grid_.dx();
+  const double inv_dby = options_.bin_refinement / grid_.dy();
+  const int kx_max = nbx_ - 2, ky_max = nby_ - 2;
+  ThreadPool& pool = defaultThreadPool();
+  // 1. Cloud-in-cell binning, one bin grid per chunk.
+  pool.run(chunks, [&](int c) {
+    const Eigen::Index begin = n * c / chunks, end = n * (c + 1) / chunks;
+    double* const b = bins_.data() + static_cast<std::size_t>(c) * nodes;
+    std::fill(b, b + nodes, 0.0);
+    Eigen::Index here = 0;
+    for (Eigen::Index i = begin; i < end; ++i) {
+      if (active != nullptr && (*active)[static_cast<std::size_t>(i)] == 0) continue;
+      ++here;
+      const double tx = clampToArena(positions_m(i, 0), grid_.width_m, i) * inv_dbx;
+      const double ty = clampToArena(positions_m(i, 1), grid_.height_m, i) * inv_dby;
+      const int kx = std::min(static_cast<int>(tx), kx_max);
+      const int ky = std::min(static_cast<int>(ty), ky_max);
+      const double fx = tx - kx, fy = ty - ky;
+      double* const p = b + static_cast<std::size_t>(ky) * nbx_ + kx;
+      p[0] += (1.0 - fx) * (1.0 - fy);
+      p[1] += fx * (1.0 - fy);
+      p[nbx_] += (1.0 - fx) * fy;
+      p[nbx_ + 1] += fx * fy;
+    }
+    chunk_counts_[static_cast<std::size_t>(c)] = here;
+  });
+  for (int c = 0; c < chunks; ++c) counted += chunk_counts_[static_cast<std::size_t>(c)];
+  // 2. Fixed-order reduction of the chunk grids into grid 0, by node rows.
+  if (chunks > 1) {
+    const int row_chunks = (nby_ + 31) / 32;
+    pool.run(row_chunks, [&](int rc) {
+      const std::size_t k0 = static_cast<std::size_t>(rc) * 32 * nbx_;
+      const std::size_t k1 = std::min(nodes, k0 + static_cast<std::size_t>(32) * nbx_);
+      double* const dst = bins_.data();
+      for (int c = 1; c < chunks; ++c) {
+        const double* src = bins_.data() + static_cast<std::size_t>(c) * nodes;
+        for (std::size_t k = k0; k < k1; ++k) dst[k] += src[k];
+      }
+    });
+  }
+  // 3. Separable banded convolution, each output row independently: y pass into the row's
+  //    scratch (length nbx), then x pass into the cells.
+  const int row_chunks = (grid_.ny + kRowsPerChunk - 1) / kRowsPerChunk;
+  pool.run(row_chunks, [&](int rc) {
+    const int r0 = rc * kRowsPerChunk, r1 = std::min(grid_.ny, r0 + kRowsPerChunk);
+    for (int iy = r0; iy < r1; ++iy) {
+      double* __restrict__ t = row_scratch_.data() + static_cast<std::size_t>(iy) * nbx_;
+      std::fill(t, t + nbx_, 0.0);
+      const double* wy = kernel_y_.data() + kernel_y_off_[static_cast<std::size_t>(iy)];
+      const int lo = band_y_lo_[static_cast<std::size_t>(iy)];
+      const int len = band_y_len_[static_cast<std::size_t>(iy)];
+      for (int k = 0; k < len; ++k) {
+        const double w = wy[k];
+        const double* __restrict__ src = bins_.data() + static_cast<std::size_t>(lo + k) * nbx_;
+        for (int j = 0; j < nbx_; ++j) t[j] += w * src[j];
+      }
+      double* const out = density_out.data() + static_cast<Eigen::Index>(iy) * grid_.nx;
+      for (int ix = 0; ix < grid_.nx; ++ix) {
+        const double* wx = kernel_x_.data() + kernel_x_off_[static_cast<std::size_t>(ix)];
+        const double* tt = t + band_x_lo_[static_cast<std::size_t>(ix)];
+        const int lx = band_x_len_[static_cast<std::size_t>(ix)];
+        double sum = 0.0;
+        for (int k = 0; k < lx; ++k) sum += wx[k] * tt[k];
+        out[ix] = sum;
+      }
+    }
+  });
 }
 
 }  // namespace swarm::control

@@ -51,6 +51,7 @@ struct World::Impl {
   PointArray positions_m;
   PointArray velocities_m_per_s;
   ContactStats contacts;
+  double box2d_step_ms = 0.0;  // sum of b2World::GetProfile().step over every Step
 };
 
 void World::Impl::buildStatics() {
@@ -207,6 +208,7 @@ void World::step(const PointArray& forces_N, double substep_s, int substeps) {
     }
     w.world.Step(h, w.description.solver.velocity_iterations,
                  w.description.solver.position_iterations);
+    w.box2d_step_ms += w.world.GetProfile().step;
   }
   w.copyOut();
 }
@@ -214,6 +216,7 @@ void World::step(const PointArray& forces_N, double substep_s, int substeps) {
 const PointArray& World::positions() const { return impl_->positions_m; }
 const PointArray& World::velocities() const { return impl_->velocities_m_per_s; }
 const ContactStats& World::contacts() const { return impl_->contacts; }
+double World::box2dStepSeconds() const { return 1e-3 * impl_->box2d_step_ms; }
 
 void World::freezeRobot(int index) {
   if (index < 0 || index >= robotCount())

@@ -1,3 +1,4 @@
+#include <swarm/common/parallel.hpp>
 #include <swarm/common/rng.hpp>
 #include <swarm/control/kde.hpp>
 
@@ -7,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include <stdexcept>
 
 #include "alloc_counter.hpp"
 
@@ -266,6 +268,229 @@ TEST(KdeTest, PaperSetupAccuracyAndTiming) {
               error);
   RecordProperty("fast_kde_ms", std::to_string(ms));
   EXPECT_LT(error, kKdeRelativeErrorBound);
+}
+
+
+// --- binned estimate, automatic choice, threads (docs/performance.md) ---
+
+KdeOptions binnedOptions(int refinement = 4) {
+  KdeOptions o;
+  o.method = KdeMethod::Binned;
+  o.bin_refinement = refinement;
+  return o;
+}
+
+// Restores the default pool's thread count after a test that changes it.
+struct ThreadCountGuard {
+  int saved = defaultThreadCount();
+  ~ThreadCountGuard() { setDefaultThreadCount(saved); }
+};
+
+double binnedError(const Grid& g, double h, const PointArray& p, int refinement, double* bound,
+                   const GridField* exact_in = nullptr) {
+  KernelDensityEstimator kde(g, h, static_cast<int>(p.rows()), binnedOptions(refinement));
+  GridField fast, exact;
+  kde.estimate(p, fast);
+  EXPECT_EQ(kde.lastMethod(), KdeMethod::Binned);
+  if (exact_in != nullptr)
+    exact = *exact_in;
+  else
+    estimateDensityExact(g, h, p, exact);
+  *bound = kde.binnedRelativeErrorBound();
+  return relativeError(fast, exact);
+}
+
+TEST(KdeBinned, MatchesExactWithinItsDocumentedBound) {
+  const Grid g{64, 64, 1.0, 1.0};
+  const Grid wide{48, 24, 2.0, 1.0};
+  struct Case {
+    const char* name;
+    Grid grid;
+    double h;
+    PointArray p;
+  };
+  const Case cases[] = {{"uniform", g, 0.045, uniformSamples(g, 600, 21)},
+                        {"clustered", g, 0.045, clusteredSamples(g, 600, 22)},
+                        {"clustered h=0.02", g, 0.02, clusteredSamples(g, 600, 23)},
+                        {"near walls 2x1", wide, 0.045, nearWallSamples(wide, 600, 24)}};
+  for (const Case& c : cases) {
+    GridField exact;
+    estimateDensityExact(c.grid, c.h, c.p, exact);
+    for (const int m : {1, 2, 4, 8}) {
+      double bound = 0.0;
+      const double error = binnedError(c.grid, c.h, c.p, m, &bound, &exact);
+      std::printf("[ info     ] binned %-18s m=%d: rel. error %.2e, bound %.2e\n", c.name, m, error,
+                  bound);
+      EXPECT_LT(error, bound) << c.name << " m=" << m;
+    }
+  }
+}
+
+TEST(KdeBinned, PaperGridBoundIsSmallAndOneClusterComesClose) {
+  // All robots at one point half-way between two bin nodes: the worst case of the interpolation.
+  const Grid g{64, 64, 1.0, 1.0};
+  KernelDensityEstimator kde(g, 0.045, 100, binnedOptions(4));
+  EXPECT_LT(kde.binnedRelativeErrorBound(), 7e-3);
+  EXPECT_GT(kde.binnedRelativeErrorBound(), 1e-3);
+  const double delta = 1.0 / 256.0;
+  const PointArray p = PointArray::Constant(100, 2, 0.5 * delta + 0.5 + 0.5 / 64);
+  // (one exact evaluation of 100 coincident robots is cheap)
+  double bound = 0.0;
+  const double error = binnedError(g, 0.045, p, 4, &bound);
+  EXPECT_LT(error, bound);
+  EXPECT_GT(error, 0.05 * bound);  // the bound is not absurdly loose
+}
+
+TEST(KdeBinned, MassIsOneAndActiveMaskAndEmptyWork) {
+  const Grid g{64, 64, 1.0, 1.0};
+  const PointArray p = nearWallSamples(g, 3000, 25);
+  KernelDensityEstimator kde(g, 0.045, 3000, binnedOptions());
+  GridField d;
+  kde.estimate(p, d);
+  EXPECT_NEAR(integrate(g, d), 1.0, 2e-3);
+  EXPECT_GT(d.minCoeff(), 0.0);
+  // The mask: the first half only equals the estimate of the first half.
+  std::vector<unsigned char> active(3000, 0);
+  for (int i = 0; i < 1500; ++i) active[static_cast<std::size_t>(i)] = 1;
+  GridField masked, half;
+  kde.estimate(p, masked, &active);
+  kde.estimate(p.topRows(1500).eval(), half);
+  EXPECT_LT(relativeError(masked, half), 1e-14);
+  std::fill(active.begin(), active.end(), 0);
+  kde.estimate(p, masked, &active);
+  EXPECT_EQ(masked.maxCoeff(), 1.0);
+  EXPECT_EQ(masked.minCoeff(), 1.0);
+  PointArray bad = p;
+  bad(2000, 0) = NAN;
+  EXPECT_THROW(kde.estimate(bad, d), InputError);
+}
+
+TEST(KdeBinned, EstimateAllocatesNothingAfterTheFirstCall) {
+  const Grid g{64, 64, 1.0, 1.0};
+  const PointArray p = uniformSamples(g, 70000, 26);  // several binning chunks
+  KernelDensityEstimator kde(g, 0.045, 70000, binnedOptions());
+  GridField d;
+  kde.estimate(p, d);
+  EXPECT_EQ(test::countAllocations([&] { kde.estimate(p, d); }), 0u);
+}
+
+TEST(KdeAuto, TruncatedForThePaperSetupBinnedForLargeN) {
+  const Grid g{64, 64, 1.0, 1.0};
+  KernelDensityEstimator kde(g, 0.045, 1000000);
+  EXPECT_EQ(kde.methodFor(1024), KdeMethod::Truncated);
+  EXPECT_EQ(kde.methodFor(10000), KdeMethod::Binned);
+  EXPECT_EQ(kde.methodFor(1000000), KdeMethod::Binned);
+  EXPECT_LE(kde.binnedRelativeErrorBound(), kKdeAutoBinnedMaxError);
+  // The paper setup still gives the truncated result (pinned hashes downstream depend on it).
+  const PointArray p = uniformSamples(g, 1024, 27);
+  KernelDensityEstimator forced(g, 0.045, 1024, KdeOptions{KdeMethod::Truncated, 4});
+  GridField a, b;
+  kde.estimate(p, a);
+  forced.estimate(p, b);
+  EXPECT_EQ(kde.lastMethod(), KdeMethod::Truncated);
+  EXPECT_EQ(a, b);
+  // A bandwidth so small against the cells that binning would be too coarse: never binned.
+  KernelDensityEstimator sharp(g, 0.004, 1000000);
+  EXPECT_GT(sharp.binnedRelativeErrorBound(), kKdeAutoBinnedMaxError);
+  EXPECT_EQ(sharp.methodFor(1000000), KdeMethod::Truncated);
+}
+
+TEST(KdeAuto, LargeNStaysWithinTheBinnedBoundOfExact) {
+  // Small grid so that the exact estimate of 20,000 robots stays quick.
+  const Grid g{16, 16, 1.0, 1.0};
+  const PointArray p = clusteredSamples(g, 20000, 28);
+  KernelDensityEstimator kde(g, 0.1, 20000);
+  GridField fast, exact;
+  kde.estimate(p, fast);
+  estimateDensityExact(g, 0.1, p, exact);
+  const double bound = kde.lastMethod() == KdeMethod::Binned ? kde.binnedRelativeErrorBound()
+                                                             : kKdeRelativeErrorBound;
+  EXPECT_LT(relativeError(fast, exact), bound);
+}
+
+TEST(KdeThreads, ChunkedTruncatedMatchesExact) {
+  const Grid g{16, 16, 1.0, 1.0};
+  const PointArray p = uniformSamples(g, 20000, 29);  // 5 chunks
+  KernelDensityEstimator kde(g, 0.1, 20000, KdeOptions{KdeMethod::Truncated, 4});
+  GridField fast, exact;
+  kde.estimate(p, fast);
+  estimateDensityExact(g, 0.1, p, exact);
+  EXPECT_LT(relativeError(fast, exact), kKdeRelativeErrorBound);
+}
+
+TEST(KdeThreads, IdenticalResultsForOneTwoAndThreeThreads) {
+  ThreadCountGuard guard;
+  const Grid g{64, 64, 1.0, 1.0};
+  const PointArray p = clusteredSamples(g, 300000, 30);
+  std::vector<unsigned char> active(300000, 1);
+  for (std::size_t i = 0; i < active.size(); i += 7) active[i] = 0;
+  KernelDensityEstimator truncated(g, 0.045, 300000, KdeOptions{KdeMethod::Truncated, 4});
+  KernelDensityEstimator binned(g, 0.045, 300000, binnedOptions());
+  GridField ref_t, ref_b, ref_m, d;
+  const PointArray p_t = p.topRows(30000).eval();  // 8 truncated chunks
+  for (const int threads : {1, 2, 3}) {
+    setDefaultThreadCount(threads);
+    if (threads == 1) {
+      truncated.estimate(p_t, ref_t);
+      binned.estimate(p, ref_b);
+      binned.estimate(p, ref_m, &active);
+      continue;
+    }
+    truncated.estimate(p_t, d);
+    EXPECT_EQ(d, ref_t) << threads << " threads";
+    binned.estimate(p, d);
+    EXPECT_EQ(d, ref_b) << threads << " threads";
+    binned.estimate(p, d, &active);
+    EXPECT_EQ(d, ref_m) << threads << " threads";
+  }
+}
+
+TEST(RngNormalFast, IsStandardNormalAndLeavesTheOtherMethodsAlone) {
+  Rng a(42), b(42);
+  for (int i = 0; i < 5; ++i) EXPECT_EQ(a.normal(), b.normal());  // polar stream unchanged
+  Rng rng(7);
+  const int n = 2000000;
+  double s1 = 0, s2 = 0, s4 = 0;
+  int beyond_r = 0, beyond_2 = 0;
+  for (int i = 0; i < n; ++i) {
+    const double x = rng.normalFast();
+    ASSERT_TRUE(std::isfinite(x));
+    s1 += x;
+    s2 += x * x;
+    s4 += x * x * x * x;
+    beyond_r += std::abs(x) > 3.442619855899;
+    beyond_2 += std::abs(x) > 2.0;
+  }
+  EXPECT_NEAR(s1 / n, 0.0, 0.004);
+  EXPECT_NEAR(s2 / n, 1.0, 0.005);
+  EXPECT_NEAR(s4 / n, 3.0, 0.03);
+  EXPECT_NEAR(beyond_2 / double(n), 0.0455003, 0.0008);   // 2 (1 - Phi(2))
+  EXPECT_NEAR(beyond_r / double(n), 5.76e-4, 0.0001);     // 2 (1 - Phi(3.4426)): the tail path
+  EXPECT_NE(Rng::streamSeed(1, 0), Rng::streamSeed(1, 1));
+  EXPECT_NE(Rng::streamSeed(1, 0), Rng::streamSeed(2, 0));
+}
+
+TEST(ThreadPoolTest, RunsEveryChunkOnceAndRethrowsTheLowestThrowingChunk) {
+  for (const int threads : {1, 2, 4}) {
+    ThreadPool pool(threads);
+    std::vector<int> hits(1000, 0);
+    for (int rep = 0; rep < 20; ++rep) pool.run(1000, [&](int c) { ++hits[static_cast<std::size_t>(c)]; });
+    for (const int h : hits) EXPECT_EQ(h, 20);
+    for (int rep = 0; rep < 10; ++rep) {
+      try {
+        pool.run(64, [](int c) {
+          if (c % 10 == 7) throw std::runtime_error(std::to_string(c));
+        });
+        ADD_FAILURE() << "no exception";
+      } catch (const std::runtime_error& e) {
+        EXPECT_STREQ(e.what(), "7");
+      }
+    }
+    pool.run(0, [](int) { ADD_FAILURE(); });
+  }
+  EXPECT_EQ(chunkCount(4096, 4096, 8), 1);
+  EXPECT_EQ(chunkCount(4097, 4096, 8), 2);
+  EXPECT_EQ(chunkCount(1 << 30, 4096, 8), 8);
 }
 
 }  // namespace

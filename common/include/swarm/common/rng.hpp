@@ -53,8 +53,22 @@ class Rng {
     return u * scale;
   }
 
+  // Standard normal by the Marsaglia-Tsang ziggurat (128 layers): about 4x faster than
+  // normal(), a different stream (does not touch the polar method's spare). One 64-bit draw
+  // per sample almost always: low 7 bits pick the layer, the high 32 bits the signed abscissa.
+  double normalFast();
+
   // An independent stream derived from this one (for a sub-system that needs its own).
   Rng split() { return Rng(nextU64()); }
+
+  // The seed of stream `index` of a family derived from `seed` (per-chunk streams for
+  // parallel loops): a function of (seed, index) only, so streams do not depend on threads.
+  static std::uint64_t streamSeed(std::uint64_t seed, std::uint64_t index) {
+    std::uint64_t a = index + 0x5851F42D4C957F2Dull;
+    const std::uint64_t mixed_index = splitMix64(a);
+    std::uint64_t b = seed ^ mixed_index;
+    return splitMix64(b);
+  }
 
  private:
   static std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
@@ -69,5 +83,63 @@ class Rng {
   double spare_normal_ = 0.0;
   bool has_spare_normal_ = false;
 };
+
+namespace detail {
+
+struct ZigguratTables {
+  std::uint32_t kn[128];
+  double wn[128];
+  double fn[128];
+  ZigguratTables() {
+    const double m1 = 2147483648.0;  // 2^31
+    const double vn = 9.91256303526217e-3;
+    double dn = 3.442619855899, tn = dn;
+    const double q = vn / std::exp(-0.5 * dn * dn);
+    kn[0] = static_cast<std::uint32_t>((dn / q) * m1);
+    kn[1] = 0;
+    wn[0] = q / m1;
+    wn[127] = dn / m1;
+    fn[0] = 1.0;
+    fn[127] = std::exp(-0.5 * dn * dn);
+    for (int i = 126; i >= 1; --i) {
+      dn = std::sqrt(-2.0 * std::log(vn / dn + std::exp(-0.5 * dn * dn)));
+      kn[i + 1] = static_cast<std::uint32_t>((dn / tn) * m1);
+      tn = dn;
+      fn[i] = std::exp(-0.5 * dn * dn);
+      wn[i] = dn / m1;
+    }
+  }
+};
+
+inline const ZigguratTables& zigguratTables() {
+  static const ZigguratTables tables;
+  return tables;
+}
+
+}  // namespace detail
+
+inline double Rng::normalFast() {
+  constexpr double kR = 3.442619855899;
+  const detail::ZigguratTables& t = detail::zigguratTables();
+  for (;;) {
+    const std::uint64_t bits = nextU64();
+    const int iz = static_cast<int>(bits & 127u);
+    const auto hz = static_cast<std::int32_t>(static_cast<std::uint32_t>(bits >> 32));
+    const std::uint32_t abs_hz =
+        hz < 0 ? static_cast<std::uint32_t>(-static_cast<std::int64_t>(hz)) : static_cast<std::uint32_t>(hz);
+    const double x = hz * t.wn[iz];
+    if (abs_hz < t.kn[iz]) return x;  // inside the layer's rectangle: ~98.8% of draws
+    if (iz == 0) {                    // the tail beyond r (Marsaglia's method)
+      double tx, ty;
+      do {
+        tx = -std::log(1.0 - uniform()) / kR;
+        ty = -std::log(1.0 - uniform());
+      } while (ty + ty < tx * tx);
+      return hz > 0 ? kR + tx : -kR - tx;
+    }
+    // The wedge between the rectangle and the curve.
+    if (t.fn[iz] + uniform() * (t.fn[iz - 1] - t.fn[iz]) < std::exp(-0.5 * x * x)) return x;
+  }
+}
 
 }  // namespace swarm

@@ -18,12 +18,38 @@ namespace swarm::control {
 void estimateDensityExact(const Grid& grid, double bandwidth_m, const PointArray& positions_m,
                           GridField& density_out);
 
-// Fast estimate: separable 1-D kernel weights truncated at 6 bandwidths, so the
-// relative error against estimateDensityExact is below kKdeRelativeErrorBound.
-// Holds its scratch buffers; estimate() allocates nothing once constructed.
+// How KernelDensityEstimator evaluates the sum (docs/performance.md).
+enum class KdeMethod {
+  // Truncated for small N, binned where the cost model says binning is cheaper (N above a few
+  // thousand on the paper's grid) and its error bound is at most kKdeAutoBinnedMaxError.
+  Auto,
+  // Per robot: separable 1-D reflected kernels truncated at 6 h, outer product into the grid.
+  // Relative error < kKdeRelativeErrorBound. Cost ~ N * (12 h / dx) * (12 h / dy).
+  Truncated,
+  // Linear (cloud-in-cell) binning of the robots onto nodes `bin_refinement` times finer than
+  // the cells (walls included), then the exact reflected truncated kernel applied to the bins by
+  // two direct separable passes. Relative error < binnedRelativeErrorBound(). Cost ~ 4 N plus a
+  // fixed convolution independent of N.
+  Binned,
+};
+
+struct KdeOptions {
+  KdeMethod method = KdeMethod::Auto;
+  int bin_refinement = 4;  // bin nodes per cell per axis, >= 1
+  // Threads come from swarm::defaultThreadPool() (SWARM_THREADS). The work is cut into chunks
+  // fixed by N alone and reduced in chunk order: the result is identical for any thread count.
+  // For N <= 4096 (truncated) there is a single chunk, so the result is bitwise that of the
+  // original serial loop.
+};
+
+// Fast estimate: by default (Auto) truncated separable weights for small N (relative error
+// against estimateDensityExact below kKdeRelativeErrorBound) and binning for large N (below
+// binnedRelativeErrorBound()). Holds its scratch buffers; estimate() allocates nothing once
+// constructed.
 class KernelDensityEstimator {
  public:
-  KernelDensityEstimator(const Grid& grid, double bandwidth_m, int max_robots);
+  KernelDensityEstimator(const Grid& grid, double bandwidth_m, int max_robots,
+                         KdeOptions options = {});
 
   // active (optional, size N, nonzero = counted) lets failed robots vanish from the estimate;
   // N in the normalisation counts active robots only. Throws InputError if N > max_robots.
@@ -33,15 +59,52 @@ class KernelDensityEstimator {
   const Grid& grid() const { return grid_; }
   double bandwidth() const { return bandwidth_m_; }
   int maxRobots() const { return max_robots_; }
+  const KdeOptions& options() const { return options_; }
+
+  // The method estimate() uses for n robots (Truncated or Binned, never Auto).
+  KdeMethod methodFor(Eigen::Index n) const;
+  // The method of the last estimate() call (Truncated before the first).
+  KdeMethod lastMethod() const { return last_method_; }
+  // Proven bound on max|binned - exact| / max|exact| for this grid, bandwidth and refinement.
+  double binnedRelativeErrorBound() const;
 
  private:
+  void estimateTruncated(const PointArray& positions_m, GridField& density_out,
+                         const std::vector<unsigned char>* active, Eigen::Index& counted);
+  void estimateBinned(const PointArray& positions_m, GridField& density_out,
+                      const std::vector<unsigned char>* active, Eigen::Index& counted);
+  void buildBinnedKernels();
+  double computeBinnedBound() const;
+
   Grid grid_;
   double bandwidth_m_;
   int max_robots_ = 0;
-  // one robot's 1-D reflected kernel weights per axis (nx and ny entries)
+  KdeOptions options_;
+  KdeMethod last_method_ = KdeMethod::Truncated;
+  // Truncated: per chunk, one robot's 1-D reflected kernel weights per axis (nx and ny entries)
+  // and, for chunks after the first, a partial grid.
+  int truncated_chunks_ = 1;
   std::vector<double> scratch_x_;
   std::vector<double> scratch_y_;
+  std::vector<double> partial_grids_;
+  std::vector<Eigen::Index> chunk_counts_;
+  // Binned: bin nodes (nbx x nby), per-chunk bin grids, banded node->cell kernels per axis.
+  int nbx_ = 0, nby_ = 0;
+  int binned_chunks_ = 1;
+  std::vector<double> bins_;          // binned_chunks_ grids of nby_ x nbx_
+  std::vector<double> row_scratch_;   // per output row: nbx_ (y pass result), ny rows
+  std::vector<int> band_x_lo_, band_x_len_, band_y_lo_, band_y_len_;
+  std::vector<double> kernel_x_, kernel_y_;  // band weights, cell-major, offsets below
+  std::vector<int> kernel_x_off_, kernel_y_off_;
+  double truncated_cost_per_robot_ = 0.0;
+  double binned_fixed_cost_ = 0.0;
+  double binned_bound_ = 0.0;
 };
+
+// Auto uses binning only if its bound is at most this (else truncated whatever N): well below the
+// estimate's own sampling noise where binning pays (N >= 10^4: relative std 1/sqrt(4 pi N h^2 p) of
+// a few %), and the measured error is ~10x below the bound (docs/performance.md).
+inline constexpr double kKdeAutoBinnedMaxError = 2e-2;
 
 // Documented bound on max|fast - exact| / max|exact|.
 inline constexpr double kKdeRelativeErrorBound = 1e-6;

@@ -1,0 +1,191 @@
+// A small persistent thread pool with a parallel-for over a FIXED number of chunks.
+//
+// Determinism rule: callers choose the chunking from the problem size only (never from the
+// thread count), every chunk writes only its own outputs, and any reduction over chunks is done
+// afterwards in chunk order. Then the result is bitwise identical for 1, 2 or 64 threads: the
+// pool only decides which thread runs which chunk, never what a chunk computes.
+//
+// Header-only, standard library only (std::thread), so swarm_control still depends on Eigen alone.
+#pragma once
+
+#include <algorithm>
+#include <atomic>
+#include <condition_variable>
+#include <cstdlib>
+#include <exception>
+#include <memory>
+#include <mutex>
+#include <thread>
+#include <utility>
+#include <vector>
+
+namespace swarm {
+
+class ThreadPool {
+ public:
+  // threads: total threads that run chunks, the calling thread included (>= 1).
+  explicit ThreadPool(int threads) : threads_(std::max(1, threads)) {
+    workers_.reserve(static_cast<std::size_t>(threads_ - 1));
+    for (int t = 1; t < threads_; ++t) workers_.emplace_back([this] { workerLoop(); });
+  }
+  ~ThreadPool() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+    }
+    wake_.notify_all();
+    for (auto& w : workers_) w.join();
+  }
+  ThreadPool(const ThreadPool&) = delete;
+  ThreadPool& operator=(const ThreadPool&) = delete;
+
+  int threads() const { return threads_; }
+
+  // Runs f(chunk) for every chunk in [0, chunks) and returns when all are done. The caller runs
+  // chunks too. If chunks throw, the exception of the lowest-numbered throwing chunk is rethrown
+  // (the same one whatever the thread count). Not reentrant: do not call run() from inside f.
+  // Allocates nothing.
+  template <class F>
+  void run(int chunks, F&& f) {
+    if (chunks <= 0) return;
+    if (chunks == 1 || threads_ == 1) {
+      // Same semantics (lowest throwing chunk wins) without any synchronisation.
+      std::exception_ptr first;
+      for (int c = 0; c < chunks; ++c) {
+        try {
+          f(c);
+        } catch (...) {
+          if (!first) first = std::current_exception();
+        }
+      }
+      if (first) std::rethrow_exception(first);
+      return;
+    }
+    using Fn = std::remove_reference_t<F>;
+    Job job;
+    job.context = const_cast<void*>(static_cast<const void*>(&f));
+    job.call = [](void* ctx, int c) { (*static_cast<Fn*>(ctx))(c); };
+    job.chunks = chunks;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      job_ = &job;
+      ++generation_;
+    }
+    wake_.notify_all();
+    work(job);
+    {
+      // Wait until every worker that joined this job has left it, so `job` may die.
+      std::unique_lock<std::mutex> lock(mutex_);
+      done_.wait(lock, [&] { return job.finished == job.chunks && job.inside == 0; });
+      job_ = nullptr;
+    }
+    if (job.error) std::rethrow_exception(job.error);
+  }
+
+ private:
+  struct Job {
+    void* context = nullptr;
+    void (*call)(void*, int) = nullptr;
+    int chunks = 0;
+    std::atomic<int> next{0};
+    int finished = 0;  // guarded by mutex_
+    int inside = 0;    // workers currently inside work(); guarded by mutex_
+    int error_chunk = -1;
+    std::exception_ptr error;  // of the lowest throwing chunk; guarded by mutex_
+  };
+
+  void work(Job& job) {
+    int done_here = 0;
+    for (;;) {
+      const int c = job.next.fetch_add(1, std::memory_order_relaxed);
+      if (c >= job.chunks) break;
+      try {
+        job.call(job.context, c);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (job.error_chunk < 0 || c < job.error_chunk) {
+          job.error_chunk = c;
+          job.error = std::current_exception();
+        }
+      }
+      ++done_here;
+    }
+    if (done_here > 0) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      job.finished += done_here;
+    }
+  }
+
+  void workerLoop() {
+    unsigned long long seen = 0;
+    std::unique_lock<std::mutex> lock(mutex_);
+    for (;;) {
+      wake_.wait(lock, [&] { return stop_ || (job_ != nullptr && generation_ != seen); });
+      if (stop_) return;
+      seen = generation_;
+      Job& job = *job_;
+      ++job.inside;
+      lock.unlock();
+      work(job);
+      lock.lock();
+      --job.inside;
+      if (job.finished == job.chunks && job.inside == 0) done_.notify_all();
+    }
+  }
+
+  int threads_;
+  std::vector<std::thread> workers_;
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  std::condition_variable done_;
+  Job* job_ = nullptr;
+  unsigned long long generation_ = 0;
+  bool stop_ = false;
+};
+
+namespace detail {
+inline int defaultThreadCount() {
+  if (const char* env = std::getenv("SWARM_THREADS")) {
+    const int n = std::atoi(env);
+    if (n >= 1) return std::min(n, 256);
+  }
+  const unsigned hw = std::thread::hardware_concurrency();
+  return hw == 0 ? 1 : static_cast<int>(std::min(hw, 64u));
+}
+inline std::unique_ptr<ThreadPool>& defaultPoolSlot() {
+  static std::unique_ptr<ThreadPool> pool;
+  return pool;
+}
+inline std::mutex& defaultPoolMutex() {
+  static std::mutex m;
+  return m;
+}
+}  // namespace detail
+
+// The process-wide pool used by the KDE and PointWorld: SWARM_THREADS (env) threads, else the
+// hardware's. Results never depend on it (see the determinism rule above).
+inline ThreadPool& defaultThreadPool() {
+  std::lock_guard<std::mutex> lock(detail::defaultPoolMutex());
+  auto& slot = detail::defaultPoolSlot();
+  if (!slot) slot = std::make_unique<ThreadPool>(detail::defaultThreadCount());
+  return *slot;
+}
+
+// Replaces the default pool (threads >= 1). Call only while no parallel work is running.
+inline void setDefaultThreadCount(int threads) {
+  std::lock_guard<std::mutex> lock(detail::defaultPoolMutex());
+  auto& slot = detail::defaultPoolSlot();
+  slot.reset();
+  slot = std::make_unique<ThreadPool>(std::max(1, threads));
+}
+
+inline int defaultThreadCount() { return defaultThreadPool().threads(); }
+
+// ceil(n / per_chunk) chunks, at least 1 and at most max_chunks: a function of n only.
+inline int chunkCount(long long n, long long per_chunk, int max_chunks) {
+  if (n <= per_chunk) return 1;
+  const long long c = (n + per_chunk - 1) / per_chunk;
+  return static_cast<int>(std::min<long long>(c, max_chunks));
+}
+
+}  // namespace swarm

@@ -1,0 +1,287 @@
+// The closed loop, stage by stage, at N = 1k, 10k, 100k, 1M, and the whole loop against Box2D's own
+// stepping time measured in the same run (docs/performance.md). Run: scripts/bench.
+//
+// Scenario per N: the paper's transport (two-blobs target, uniform start) scaled as the `large`
+// scenario scales it: area fraction kept (side = sqrt(N / 1024) m), alpha ~ side^2, Silverman
+// bandwidth h = 0.045 side (N / 1024)^(-1/6), grid 64x64 up to 10k robots and 128x128 beyond.
+// The loop below is Simulation::advance (scenarios/simulation.cpp) call for call, so that
+// World::box2dStepSeconds() of the same World is available for the ratio.
+#include <benchmark/benchmark.h>
+#include <sys/resource.h>
+
+#include <swarm/common/parallel.hpp>
+#include <swarm/common/rng.hpp>
+#include <swarm/control/feedback_field.hpp>
+#include <swarm/control/grid.hpp>
+#include <swarm/control/kde.hpp>
+#include <swarm/control/pd_tracker.hpp>
+#include <swarm/control/target.hpp>
+#include <swarm/engine/placement.hpp>
+#include <swarm/engine/world.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <memory>
+
+namespace {
+
+using namespace swarm;
+using Clock = std::chrono::steady_clock;
+
+struct Setup {
+  int n;
+  double side_m, h_m, alpha, smoothing_m;
+  int grid;
+  double dt_s = 0.02, sigma = 0.0005, kp = 20.0, radius_m = 0.005, mass_kg = 0.01;
+  double max_speed = 0.5, max_accel = 50.0;
+  int substeps = 4;
+};
+
+Setup setupFor(int n) {
+  Setup s{};
+  s.n = n;
+  s.side_m = std::max(1.0, std::sqrt(n / 1024.0));
+  s.h_m = n <= 1024 ? 0.045 : 0.045 * s.side_m * std::pow(n / 1024.0, -1.0 / 6.0);
+  s.alpha = 0.03 * s.side_m * s.side_m;
+  s.smoothing_m = 0.02 * s.side_m;
+  s.grid = n <= 10000 ? 64 : 128;
+  if (const char* sub = std::getenv("SWARM_BENCH_SUBSTEPS")) s.substeps = std::max(1, std::atoi(sub));
+  return s;
+}
+
+control::Grid gridOf(const Setup& s) { return control::Grid{s.grid, s.grid, s.side_m, s.side_m}; }
+
+PointArray uniformPoints(const Setup& s, std::uint64_t seed) {
+  Rng rng(seed);
+  PointArray p(s.n, 2);
+  for (int i = 0; i < s.n; ++i) p.row(i) << rng.uniform(0.0, s.side_m), rng.uniform(0.0, s.side_m);
+  return p;
+}
+
+double maxRssMiB() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_maxrss) / 1024.0;
+}
+
+// --- the control stages -------------------------------------------------------------------
+
+void kdeBench(benchmark::State& state, control::KdeMethod method) {
+  const Setup s = setupFor(static_cast<int>(state.range(0)));
+  const PointArray p = uniformPoints(s, 1);
+  control::KernelDensityEstimator kde(gridOf(s), s.h_m, s.n, control::KdeOptions{method, 4});
+  GridField d;
+  kde.estimate(p, d);
+  for (auto _ : state) {
+    kde.estimate(p, d);
+    benchmark::DoNotOptimize(d.data());
+  }
+  state.counters["binned"] = kde.lastMethod() == control::KdeMethod::Binned;
+  state.counters["threads"] = defaultThreadCount();
+}
+void BM_Kde_Auto(benchmark::State& st) { kdeBench(st, control::KdeMethod::Auto); }
+void BM_Kde_Truncated(benchmark::State& st) { kdeBench(st, control::KdeMethod::Truncated); }
+void BM_Kde_Binned(benchmark::State& st) { kdeBench(st, control::KdeMethod::Binned); }
+BENCHMARK(BM_Kde_Auto)->Arg(1024)->Arg(10000)->Arg(100000)->Arg(1000000)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Kde_Truncated)->Arg(1024)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Kde_Binned)->Arg(1024)->Arg(10000)->Arg(100000)->Arg(1000000)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+struct Control {
+  control::Grid grid;
+  GridField p_star, p_hat, vx, vy;
+  control::FieldScratch scratch;
+  control::FeedbackParams params;
+  explicit Control(const Setup& s) : grid(gridOf(s)) {
+    const control::CellMask mask = control::CellMask::Zero(grid.ny, grid.nx);
+    control::TargetOptions options;
+    options.smoothing_m = s.smoothing_m;
+    p_star = control::makeTargetDensity("two-blobs", grid, mask, options);
+    params = control::FeedbackParams{s.alpha, s.sigma};
+    control::KernelDensityEstimator kde(grid, s.h_m, s.n);
+    kde.estimate(uniformPoints(s, 2), p_hat);
+    vx = vy = scratch.grad_x = scratch.grad_y = grid.zeros();
+    control::computeFeedbackField(grid, p_hat, p_star, params, vx, vy, scratch);
+  }
+};
+
+void BM_Field(benchmark::State& state) {
+  const Setup s = setupFor(static_cast<int>(state.range(0)));
+  Control c(s);
+  for (auto _ : state) {
+    control::computeFeedbackField(c.grid, c.p_hat, c.p_star, c.params, c.vx, c.vy, c.scratch);
+    benchmark::DoNotOptimize(c.vx.data());
+  }
+}
+BENCHMARK(BM_Field)->Arg(1024)->Arg(100000)->Unit(benchmark::kMicrosecond)->UseRealTime();
+
+void BM_Sampling(benchmark::State& state) {
+  const Setup s = setupFor(static_cast<int>(state.range(0)));
+  Control c(s);
+  const PointArray p = uniformPoints(s, 3);
+  PointArray targets(s.n, 2);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(control::sampleVelocityTargets(c.grid, c.vx, c.vy, p, s.max_speed, targets));
+  }
+}
+BENCHMARK(BM_Sampling)->Arg(1024)->Arg(10000)->Arg(100000)->Arg(1000000)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_Tracker(benchmark::State& state) {  // one substep's PD forces
+  const Setup s = setupFor(static_cast<int>(state.range(0)));
+  const ScalarArray mass = ScalarArray::Constant(s.n, s.mass_kg);
+  const ScalarArray fmax = ScalarArray::Constant(s.n, s.mass_kg * s.max_accel);
+  const PointArray vref = uniformPoints(s, 4) * 0.01, v = uniformPoints(s, 5) * 0.01;
+  control::PdTrackerState tracker;
+  tracker.reset(s.n);
+  PointArray forces(s.n, 2);
+  for (auto _ : state) {
+    control::computeTrackerForces(control::PdGains{s.kp, 0.0}, mass, fmax, vref, v, s.dt_s / s.substeps, tracker, forces);
+    benchmark::DoNotOptimize(forces.data());
+  }
+}
+BENCHMARK(BM_Tracker)->Arg(1024)->Arg(10000)->Arg(100000)->Arg(1000000)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_PointWorldStep(benchmark::State& state) {  // ideal physics: drift + noise + walls
+  const Setup s = setupFor(static_cast<int>(state.range(0)));
+  engine::PointWorld world({s.side_m, s.side_m}, uniformPoints(s, 6), s.sigma, 7);
+  const PointArray v = PointArray::Constant(s.n, 2, 0.01);
+  for (auto _ : state) world.step(v, s.dt_s);
+  state.counters["parallel"] = s.n >= engine::PointWorld::kParallelMinRobots;
+}
+BENCHMARK(BM_PointWorldStep)->Arg(1024)->Arg(10000)->Arg(100000)->Arg(1000000)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// --- physics: bare Box2D and the whole loop ---------------------------------------------------
+
+engine::WorldDescription describe(const Setup& s) {
+  engine::WorldDescription d;
+  d.arena = engine::Arena{s.side_m, s.side_m};
+  d.robots.assign(static_cast<std::size_t>(s.n), engine::RobotBody{s.radius_m, s.mass_kg, 0.3, 0.1});
+  d.noise = engine::ActuatorNoise{s.sigma, s.kp};
+  d.solver = engine::SolverSettings{8, 3};
+  return d;
+}
+
+std::unique_ptr<engine::World> makeWorld(const Setup& s) {
+  const engine::WorldDescription d = describe(s);
+  Rng rng(8);
+  const PointArray start = engine::sampleRobotPositions(d, [](const Vec2&) { return 1.0; }, rng);
+  return std::make_unique<engine::World>(d, start, 9);
+}
+
+// The same bodies, radii, noise, substeps and iterations, driven by a trivial force law (a PD
+// pull of every robot toward one fixed velocity, computed inline): what Box2D costs on its own.
+void BM_Box2dBare(benchmark::State& state) {
+  const Setup s = setupFor(static_cast<int>(state.range(0)));
+  auto world = makeWorld(s);
+  const double h = s.dt_s / s.substeps;
+  PointArray forces(s.n, 2);
+  const auto period = [&] {
+    for (int sub = 0; sub < s.substeps; ++sub) {
+      const PointArray& v = world->velocities();
+      for (int i = 0; i < s.n; ++i) {
+        forces(i, 0) = s.mass_kg * s.kp * (0.02 - v(i, 0));
+        forces(i, 1) = s.mass_kg * s.kp * (0.01 - v(i, 1));
+      }
+      world->step(forces, h, 1);
+    }
+  };
+  for (int k = 0; k < 5; ++k) period();
+  const double b0 = world->box2dStepSeconds();
+  const auto t0 = Clock::now();
+  for (auto _ : state) period();
+  const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
+  const double box2d = world->box2dStepSeconds() - b0;
+  state.counters["box2d_ms_per_step"] = 1e3 * box2d / (state.iterations() * s.substeps);
+  state.counters["wall/box2d"] = wall / box2d;
+  state.counters["rtf"] = state.iterations() * s.dt_s / wall;
+}
+BENCHMARK(BM_Box2dBare)->Arg(1024)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(1.0);
+
+// One control period exactly as Simulation::advance runs it (box2d mode), with per-stage timers.
+void BM_LoopBox2d(benchmark::State& state) {
+  const Setup s = setupFor(static_cast<int>(state.range(0)));
+  auto world = makeWorld(s);
+  Control c(s);
+  control::KernelDensityEstimator kde(c.grid, s.h_m, s.n);
+  const ScalarArray mass = ScalarArray::Constant(s.n, s.mass_kg);
+  const ScalarArray fmax = ScalarArray::Constant(s.n, s.mass_kg * s.max_accel);
+  const control::PdGains gains{s.kp, 0.0};
+  const double h = s.dt_s / s.substeps;
+  const double vmax = std::min(s.max_speed, 0.5 * world->maxSafeSpeed(h));
+  PointArray positions = world->positions(), velocities = world->velocities();
+  PointArray targets = PointArray::Zero(s.n, 2), forces = PointArray::Zero(s.n, 2);
+  control::PdTrackerState tracker;
+  tracker.reset(s.n);
+  double t_control = 0.0, t_tracker = 0.0, t_physics = 0.0;
+  const auto control_update = [&] {
+    const auto t = Clock::now();
+    kde.estimate(positions, c.p_hat);
+    benchmark::DoNotOptimize(control::l2Distance(c.grid, c.p_hat, c.p_star));
+    benchmark::DoNotOptimize(control::integrate(c.grid, c.p_hat));
+    control::computeFeedbackField(c.grid, c.p_hat, c.p_star, c.params, c.vx, c.vy, c.scratch);
+    control::sampleVelocityTargets(c.grid, c.vx, c.vy, positions, vmax, targets);
+    t_control += std::chrono::duration<double>(Clock::now() - t).count();
+  };
+  const auto period = [&] {
+    for (int sub = 0; sub < s.substeps; ++sub) {
+      auto t = Clock::now();
+      control::computeTrackerForces(gains, mass, fmax, targets, world->velocities(), h, tracker, forces);
+      auto t2 = Clock::now();
+      t_tracker += std::chrono::duration<double>(t2 - t).count();
+      world->step(forces, h, 1);
+      t_physics += std::chrono::duration<double>(Clock::now() - t2).count();
+    }
+    positions = world->positions();
+    velocities = world->velocities();
+    benchmark::DoNotOptimize(world->contacts());
+    control_update();
+  };
+  control_update();
+  for (int k = 0; k < 5; ++k) period();
+  t_control = t_tracker = t_physics = 0.0;
+  const double b0 = world->box2dStepSeconds();
+  const auto t0 = Clock::now();
+  for (auto _ : state) period();
+  const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
+  const double box2d = world->box2dStepSeconds() - b0;
+  const double it = static_cast<double>(state.iterations());
+  state.counters["box2d_ms_per_step"] = 1e3 * box2d / (it * s.substeps);
+  state.counters["loop/box2d"] = wall / box2d;           // goal 1: <= 1.15
+  state.counters["box2d_share"] = box2d / wall;
+  state.counters["control_ms"] = 1e3 * t_control / it;   // KDE + l2 + mass + field + sampling
+  state.counters["tracker_ms"] = 1e3 * t_tracker / it;
+  state.counters["step_ms"] = 1e3 * t_physics / it;      // World::step incl. noise + copy-out
+  state.counters["rtf"] = it * s.dt_s / wall;             // goals 2, 3
+}
+BENCHMARK(BM_LoopBox2d)->Arg(1024)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(1.0);
+
+// One control period of the ideal mode (Simulation::stepPhysics' point_world branch + control).
+void BM_LoopIdeal(benchmark::State& state) {
+  const Setup s = setupFor(static_cast<int>(state.range(0)));
+  Control c(s);
+  control::KernelDensityEstimator kde(c.grid, s.h_m, s.n);
+  engine::PointWorld world({s.side_m, s.side_m}, uniformPoints(s, 10), s.sigma, 11);
+  PointArray positions = world.positions(), velocities = world.velocities();
+  PointArray targets = PointArray::Zero(s.n, 2);
+  const auto period = [&] {
+    world.step(targets, s.dt_s);
+    positions = world.positions();
+    velocities = world.velocities();
+    kde.estimate(positions, c.p_hat);
+    benchmark::DoNotOptimize(control::l2Distance(c.grid, c.p_hat, c.p_star));
+    benchmark::DoNotOptimize(control::integrate(c.grid, c.p_hat));
+    control::computeFeedbackField(c.grid, c.p_hat, c.p_star, c.params, c.vx, c.vy, c.scratch);
+    control::sampleVelocityTargets(c.grid, c.vx, c.vy, positions, s.max_speed, targets);
+  };
+  period();
+  const auto t0 = Clock::now();
+  for (auto _ : state) period();
+  const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
+  state.counters["rtf"] = static_cast<double>(state.iterations()) * s.dt_s / wall;  // goal 4
+  state.counters["maxrss_MiB"] = maxRssMiB();
+  state.counters["threads"] = defaultThreadCount();
+}
+BENCHMARK(BM_LoopIdeal)->Arg(1024)->Arg(10000)->Arg(100000)->Arg(1000000)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+
+BENCHMARK_MAIN();
