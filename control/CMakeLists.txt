@@ -5,6 +5,7 @@ add_library(swarm_control
   target.cpp
   feedback_field.cpp
   pd_tracker.cpp
+  packing.cpp
 )
 target_include_directories(swarm_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

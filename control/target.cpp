@@ -59,6 +59,9 @@ const std::vector<BuiltinShape>& builtinShapes() {
       {"corner", [](double u, double v) { return gaussianBump(u, v, 0.0, 0.0, 0.25); }},
       {"stripe",
        [](double u, double) { return std::exp(-0.5 * (u - 0.5) * (u - 0.5) / (0.08 * 0.08)); }},
+      // Bands along the left / right fifth of the arena (start and goal of an obstacle crossing).
+      {"left", [](double u, double) { return u < 0.2 ? 1.0 : 0.0; }},
+      {"right", [](double u, double) { return u > 0.8 ? 1.0 : 0.0; }},
   };
   return shapes;
 }
@@ -208,6 +211,11 @@ GridField makeImage(const std::string& spec, const std::string& path, const Grid
   const auto* data = reinterpret_cast<const stbi_uc*>(bytes.data());
   const int size = static_cast<int>(std::min<std::size_t>(bytes.size(), INT32_MAX));
   int w = 0, h = 0, channels = 0;
+  // stb_image 2.27's PNM reader is unsafe (found by png_target_fuzz): a 16-bit file overflows its buffer,
+  // and header numbers overflow int. Refuse PGM/PPM before stb_image sees them.
+  if (bytes.size() >= 2 && bytes[0] == 'P' && (bytes[1] == '5' || bytes[1] == '6'))
+    throw InputError("target '" + spec + "': '" + path + "' is a PGM/PPM file, which cannot be read safely; "
+                     "convert it to PNG");
   if (!stbi_info_from_memory(data, size, &w, &h, &channels))
     throw InputError("target '" + spec + "': '" + path +
                      "' is not a readable image (corrupt or unsupported: " +

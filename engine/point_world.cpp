@@ -2,6 +2,9 @@
 
 #include <swarm/engine/world.hpp>
 
+#include <swarm/common/parallel.hpp>
+
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -13,6 +16,7 @@ using detail::formatNumber;
 // Folds a coordinate into [0, length] as a mirror would: the path is unfolded with period
 // 2 * length, so a jump of any size (several arena widths) still lands inside.
 double reflectInto(double x, double length) {
+  if (x >= 0.0 && x <= length) return x;  // the common case; fmod would return x unchanged
   const double period = 2.0 * length;
   double y = std::fmod(x, period);
   if (y < 0.0) y += period;
@@ -38,6 +42,10 @@ PointWorld::PointWorld(const Arena& arena, const PointArray& initial_positions_m
     throw InputError("sigma_m2_per_s = " + formatNumber(sigma_m2_per_s) +
                      " m^2/s: must be finite and >= 0");
   for (Eigen::Index i = 0; i < positions_.rows(); ++i) {
+    if (!frozen_.empty() && frozen_[static_cast<std::size_t>(i)] != 0) {
+      velocities_.row(i).setZero();
+      continue;
+    }
     const double x = positions_(i, 0);
     const double y = positions_(i, 1);
     if (!(x >= 0.0 && x <= arena.width_m && y >= 0.0 && y <= arena.height_m))
@@ -45,6 +53,13 @@ PointWorld::PointWorld(const Arena& arena, const PointArray& initial_positions_m
                        detail::formatPoint(positions_.row(i).transpose()) +
                        " m: must lie inside the arena [0, " + formatNumber(arena.width_m) +
                        "] x [0, " + formatNumber(arena.height_m) + "] m");
+  }
+  if (positions_.rows() >= kParallelMinRobots) {
+    const Eigen::Index chunks =
+        (positions_.rows() + kParallelRobotsPerChunk - 1) / kParallelRobotsPerChunk;
+    streams_.reserve(static_cast<std::size_t>(chunks));
+    for (Eigen::Index c = 0; c < chunks; ++c)
+      streams_.emplace_back(Rng::streamSeed(noise_seed, static_cast<std::uint64_t>(c)));
   }
 }
 
@@ -56,13 +71,65 @@ void PointWorld::step(const PointArray& velocities_m_per_s, double dt_s) {
     throw InputError("PointWorld::step dt_s = " + formatNumber(dt_s) +
                      " s: must be finite and > 0");
   const double noise_m = std::sqrt(2.0 * sigma_m2_per_s_ * dt_s);
+  if (!streams_.empty()) {
+    stepParallel(velocities_m_per_s, dt_s, noise_m);
+    return;
+  }
   velocities_ = velocities_m_per_s;  // same shape: Eigen copies without reallocating
   for (Eigen::Index i = 0; i < positions_.rows(); ++i) {
+    if (!frozen_.empty() && frozen_[static_cast<std::size_t>(i)] != 0) {
+      velocities_.row(i).setZero();
+      continue;
+    }
     const double x = positions_(i, 0) + velocities_(i, 0) * dt_s + noise_m * rng_.normal();
     const double y = positions_(i, 1) + velocities_(i, 1) * dt_s + noise_m * rng_.normal();
     positions_(i, 0) = reflectInto(x, arena_.width_m);
     positions_(i, 1) = reflectInto(y, arena_.height_m);
   }
+}
+
+// Large N: chunks of kParallelRobotsPerChunk robots, each with its own noise stream
+// (Rng::streamSeed(noise_seed, chunk), ziggurat normals), run on the default pool. The chunking
+// and streams depend on N and the seed only, so any thread count gives the same positions.
+void PointWorld::stepParallel(const PointArray& v, double dt_s, double noise_m) {
+  const Eigen::Index n = positions_.rows();
+  const int chunks = static_cast<int>(streams_.size());
+  defaultThreadPool().run(chunks, [&](int c) {
+    Rng& rng = streams_[static_cast<std::size_t>(c)];
+    const Eigen::Index begin = static_cast<Eigen::Index>(c) * kParallelRobotsPerChunk;
+    const Eigen::Index end = std::min<Eigen::Index>(n, begin + kParallelRobotsPerChunk);
+    const double w = arena_.width_m, h = arena_.height_m;
+    double* const pos = positions_.data();
+    double* const vel = velocities_.data();
+    const double* const cmd = v.data();
+    for (Eigen::Index i = begin; i < end; ++i) {
+      if (!frozen_.empty() && frozen_[static_cast<std::size_t>(i)] != 0) {
+        vel[2 * i] = 0.0;
+        vel[2 * i + 1] = 0.0;
+        continue;
+      }
+      const double vx = cmd[2 * i], vy = cmd[2 * i + 1];
+      vel[2 * i] = vx;
+      vel[2 * i + 1] = vy;
+      const double x = pos[2 * i] + vx * dt_s + noise_m * rng.normalFast();
+      const double y = pos[2 * i + 1] + vy * dt_s + noise_m * rng.normalFast();
+      pos[2 * i] = reflectInto(x, w);
+      pos[2 * i + 1] = reflectInto(y, h);
+    }
+  });
+}
+
+void PointWorld::freezeRobot(int index) {
+  if (index < 0 || index >= robotCount())
+    throw InputError("PointWorld::freezeRobot index " + std::to_string(index) + ": need 0 to " +
+                     std::to_string(robotCount() - 1));
+  if (frozen_.empty()) frozen_.assign(static_cast<std::size_t>(robotCount()), 0);
+  frozen_[static_cast<std::size_t>(index)] = 1;
+  velocities_.row(index).setZero();
+}
+
+bool PointWorld::isFrozen(int index) const {
+  return index >= 0 && index < robotCount() && !frozen_.empty() && frozen_[static_cast<std::size_t>(index)] != 0;
 }
 
 }  // namespace swarm::engine

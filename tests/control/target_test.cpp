@@ -136,6 +136,23 @@ TEST(TargetTest, ShapesPutMassWhereTheirNamesSay) {
   EXPECT_NEAR(uniform.maxCoeff() - uniform.minCoeff(), 0.0, 1e-12);  // reflecting blur keeps it flat
 }
 
+TEST(TargetTest, LeftAndRightBandsHoldTheirFifthOfTheArena) {
+  const Grid g{50, 20, 2.0, 1.0};
+  TargetOptions sharp;
+  sharp.smoothing_m = 0.0;
+  for (const char* name : {"left", "right"}) {
+    const GridField p = makeTargetDensity(name, g, CellMask(), sharp);
+    const bool left = std::string(name) == "left";
+    double inside = 0.0;
+    for (int iy = 0; iy < g.ny; ++iy)
+      for (int ix = 0; ix < g.nx; ++ix) {
+        const double u = g.cellCenterX(ix) / g.width_m;
+        if (left ? u < 0.2 : u > 0.8) inside += p(iy, ix) * g.cellArea();
+      }
+    EXPECT_GT(inside, 0.98) << name;  // all but the floor
+  }
+}
+
 TEST(TargetTest, CosineIsTheNeumannModeWithoutSmoothing) {
   const Grid g{40, 24, 2.0, 1.2};
   const double area = g.width_m * g.height_m;
@@ -313,6 +330,29 @@ TEST(TargetTest, CosineAndOptionErrors) {
 }
 
 TEST(TargetTest, DefaultFontExists) { EXPECT_TRUE(std::filesystem::exists(defaultFontPath())); }
+
+// Found by png_target_fuzz: a zero-length IDAT chunk (legal PNG) makes stb_image memcpy from a null
+// buffer. It must still decode, and to the same target as the file without the empty chunk.
+TEST(TargetTest, EmptyIdatChunkDecodesLikeTheFileWithoutIt) {
+  const std::string path = brightTopRowImage();
+  std::ifstream in(path, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_GT(bytes.size(), 33u);
+  const std::string empty_idat("\0\0\0\0IDAT\x35\xaf\x06\x1e", 12);  // length 0, type, CRC of "IDAT"
+  const std::string patched = writeBytes("empty_idat.png", bytes.substr(0, 33) + empty_idat + bytes.substr(33));
+  const Grid g{32, 32, 1.0, 1.0};
+  const GridField expected = makeTargetDensity("image:" + path, g, CellMask(), TargetOptions());
+  const GridField actual = makeTargetDensity("image:" + patched, g, CellMask(), TargetOptions());
+  EXPECT_EQ(actual, expected);
+}
+
+// Found by png_target_fuzz: stb_image's PNM reader overflowed its buffer on a 16-bit PGM (maxval > 255),
+// even one without pixel data, and overflowed int on long header numbers. PGM/PPM are refused.
+TEST(TargetTest, PnmIsRefused) {
+  expectError("image:" + writeBytes("deep.pgm", "P5  2556 33 25563 "), "PGM/PPM");
+  expectError("image:" + writeBytes("deep.ppm", std::string("P6 1 1 65535\n\xff\xff\0\0\0\0", 19)), "PGM/PPM");
+  expectError("image:" + writeBytes("long.pgm", "P5 3 35999999999999999999999 255\n"), "convert it to PNG");
+}
 
 }  // namespace
 }  // namespace swarm::control

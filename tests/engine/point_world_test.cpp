@@ -1,5 +1,7 @@
 #include <swarm/engine/world.hpp>
 
+#include <swarm/common/parallel.hpp>
+
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -63,6 +65,22 @@ TEST(PointWorld, StrongNoiseStaysInsideAndSpreadsUniformly) {
   EXPECT_NEAR(world.positions().col(1).mean(), 0.5, 0.03);
 }
 
+TEST(PointWorld, FrozenRobotsStopWhileOthersMoveOn) {
+  const PointArray start = PointArray::Constant(3, 2, 0.5);
+  PointWorld world({1.0, 1.0}, start, 1e-3, 5);
+  PointArray v = PointArray::Constant(3, 2, 0.1);
+  world.step(v, 0.02);
+  EXPECT_FALSE(world.isFrozen(1));
+  world.freezeRobot(1);
+  EXPECT_TRUE(world.isFrozen(1));
+  const PointArray before = world.positions();
+  for (int k = 0; k < 10; ++k) world.step(v, 0.02);
+  EXPECT_EQ(world.positions().row(1), before.row(1));  // no drift, no noise
+  EXPECT_EQ(world.velocities().row(1), Eigen::RowVector2d::Zero().eval());
+  EXPECT_NE(world.positions().row(0), before.row(0));
+  EXPECT_THROW(world.freezeRobot(3), InputError);
+}
+
 TEST(PointWorld, SeededAndValidated) {
   const PointArray start = PointArray::Constant(10, 2, 0.5);
   PointWorld a({1.0, 1.0}, start, 1e-3, 9), b({1.0, 1.0}, start, 1e-3, 9), c({1.0, 1.0}, start, 1e-3, 10);
@@ -77,6 +95,32 @@ TEST(PointWorld, SeededAndValidated) {
   EXPECT_THROW(PointWorld({1.0, 1.0}, PointArray::Constant(1, 2, 1.5), 0.0, 1), InputError);
   EXPECT_THROW(a.step(PointArray::Zero(3, 2), 0.02), InputError);
   EXPECT_THROW(a.step(still, 0.0), InputError);
+}
+
+
+// Large N (>= kParallelMinRobots): per-chunk noise streams on the default pool. The positions
+// must not depend on the thread count, and the noise must still diffuse with sigma.
+TEST(PointWorldParallel, IdenticalForOneAndTwoThreadsAndDiffusesWithSigma) {
+  const int saved = swarm::defaultThreadCount();
+  const int n = PointWorld::kParallelMinRobots + 12345;  // a partial last chunk
+  const double sigma = 1e-4, dt = 0.02;
+  const PointArray start = PointArray::Constant(n, 2, 0.5);
+  PointArray v = PointArray::Constant(n, 2, 0.001);
+  PointArray result[2];
+  for (const int threads : {1, 2}) {
+    swarm::setDefaultThreadCount(threads);
+    PointWorld world({1.0, 1.0}, start, sigma, 11);
+    world.freezeRobot(5);
+    for (int k = 0; k < 50; ++k) world.step(v, dt);
+    result[threads - 1] = world.positions();
+    EXPECT_EQ(world.positions().row(5), start.row(5));
+  }
+  swarm::setDefaultThreadCount(saved);
+  EXPECT_EQ(result[0], result[1]);
+  const PointArray drift = (result[0].rowwise() - Eigen::RowVector2d(0.5 + 0.001 * 50 * dt, 0.5 + 0.001 * 50 * dt)).eval();
+  const double ratio = drift.rowwise().squaredNorm().mean() / (4 * sigma * 50 * dt);
+  EXPECT_NEAR(ratio, 1.0, 0.02);
+  EXPECT_NEAR(drift.col(0).mean(), 0.0, 1e-4);
 }
 
 }  // namespace

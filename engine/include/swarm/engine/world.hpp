@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <vector>
 
 namespace swarm::engine {
 
@@ -37,6 +38,11 @@ class World {
   const PointArray& velocities() const;   // m/s
   const ContactStats& contacts() const;
 
+  // Wall time Box2D itself spent in b2World::Step (its own b2Profile::step timer), summed over
+  // every substep since construction, in seconds. The physics figures in docs/performance.md
+  // are ratios to it.
+  double box2dStepSeconds() const;
+
   // A robot that fails becomes a static obstacle where it stands (force and noise ignored).
   void freezeRobot(int index);
   bool isFrozen(int index) const;
@@ -52,8 +58,15 @@ class World {
 
 // The paper's own model, for the `ideal` physics mode: point robots,
 // X += v dt + sqrt(2 sigma dt) N(0, I), reflecting walls. Obstacles are ignored.
+// N < kParallelMinRobots: one noise stream (Rng(noise_seed), polar normals) in robot order, as
+// always. N >= kParallelMinRobots: chunks of kParallelRobotsPerChunk robots stepped in parallel
+// on swarm::defaultThreadPool(), chunk c with its own stream Rng(Rng::streamSeed(noise_seed, c))
+// and ziggurat normals; identical for any thread count.
 class PointWorld {
  public:
+  static constexpr int kParallelMinRobots = 65536;
+  static constexpr int kParallelRobotsPerChunk = 16384;
+
   PointWorld(const Arena& arena, const PointArray& initial_positions_m, double sigma_m2_per_s,
              std::uint64_t noise_seed);
 
@@ -63,12 +76,20 @@ class PointWorld {
   // The commanded velocity of the last step (point robots have no inertia).
   const PointArray& velocities() const { return velocities_; }
 
+  // A failed robot stops where it stands: velocity 0, no noise (as World::freezeRobot).
+  void freezeRobot(int index);
+  bool isFrozen(int index) const;
+
  private:
+  void stepParallel(const PointArray& velocities_m_per_s, double dt_s, double noise_m);
+
   Arena arena_;
   double sigma_m2_per_s_;
   Rng rng_;
+  std::vector<Rng> streams_;  // per chunk, large N only
   PointArray positions_;
   PointArray velocities_;
+  std::vector<unsigned char> frozen_;  // per robot; empty until the first freeze
 };
 
 }  // namespace swarm::engine
