@@ -1,5 +1,7 @@
 #include <swarm/control/feedback_field.hpp>
 
+#include <swarm/common/parallel.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <string>
@@ -81,33 +83,44 @@ int sampleVelocityTargets(const Grid& grid, const GridField& vx, const GridField
     i0 = std::min(static_cast<int>(u), cells - 2);
     t = u - i0;
   };
-  int limited = 0;
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const double x = positions_m(i, 0), y = positions_m(i, 1);
-    if (!std::isfinite(x) || !std::isfinite(y))
-      throw InputError("sampleVelocityTargets: robot " + std::to_string(i) +
-                       " has a non-finite position");
-    int ix = 0, iy = 0;
-    double tx = 0.0, ty = 0.0;
-    locate(x, grid.dx(), grid.nx, ix, tx);
-    locate(y, grid.dy(), grid.ny, iy, ty);
-    const auto bilinear = [&](const GridField& f) {
-      const double lower = (1.0 - tx) * f(iy, ix) + tx * f(iy, ix + 1);
-      const double upper = (1.0 - tx) * f(iy + 1, ix) + tx * f(iy + 1, ix + 1);
-      return (1.0 - ty) * lower + ty * upper;
-    };
-    double ux = bilinear(vx), uy = bilinear(vy);
-    const double speed = std::hypot(ux, uy);
-    if (speed > max_speed_m_per_s) {
-      // Same direction, capped magnitude: a departure from the paper (see docs/controller.md).
-      const double shrink = max_speed_m_per_s / speed;
-      ux *= shrink;
-      uy *= shrink;
-      ++limited;
+  // Robots are independent: fixed chunks (a function of n only) keep the result, and the
+  // limited count summed in chunk order, identical for any thread count.
+  constexpr int kMaxChunks = 64;
+  const int chunks = chunkCount(n, 16384, kMaxChunks);
+  int limited_per_chunk[kMaxChunks] = {};
+  defaultThreadPool().run(chunks, [&](int chunk) {
+    const Eigen::Index begin = n * chunk / chunks, end = n * (chunk + 1) / chunks;
+    int limited = 0;
+    for (Eigen::Index i = begin; i < end; ++i) {
+      const double x = positions_m(i, 0), y = positions_m(i, 1);
+      if (!std::isfinite(x) || !std::isfinite(y))
+        throw InputError("sampleVelocityTargets: robot " + std::to_string(i) +
+                         " has a non-finite position");
+      int ix = 0, iy = 0;
+      double tx = 0.0, ty = 0.0;
+      locate(x, grid.dx(), grid.nx, ix, tx);
+      locate(y, grid.dy(), grid.ny, iy, ty);
+      const auto bilinear = [&](const GridField& f) {
+        const double lower = (1.0 - tx) * f(iy, ix) + tx * f(iy, ix + 1);
+        const double upper = (1.0 - tx) * f(iy + 1, ix) + tx * f(iy + 1, ix + 1);
+        return (1.0 - ty) * lower + ty * upper;
+      };
+      double ux = bilinear(vx), uy = bilinear(vy);
+      const double speed = std::hypot(ux, uy);
+      if (speed > max_speed_m_per_s) {
+        // Same direction, capped magnitude: a departure from the paper (see docs/controller.md).
+        const double shrink = max_speed_m_per_s / speed;
+        ux *= shrink;
+        uy *= shrink;
+        ++limited;
+      }
+      targets_out(i, 0) = ux;
+      targets_out(i, 1) = uy;
     }
-    targets_out(i, 0) = ux;
-    targets_out(i, 1) = uy;
-  }
+    limited_per_chunk[chunk] = limited;
+  });
+  int limited = 0;
+  for (int c = 0; c < chunks; ++c) limited += limited_per_chunk[c];
   return limited;
 }
 

@@ -1,5 +1,7 @@
 #include <swarm/control/pd_tracker.hpp>
 
+#include <swarm/common/parallel.hpp>
+
 #include <cmath>
 #include <complex>
 #include <string>
@@ -13,22 +15,27 @@ void computeTrackerForces(const PdGains& gains, const ScalarArray& mass_kg,
   const Eigen::Index n = v_m_per_s.rows();
   if (state.previous_error_m_per_s.rows() != n) state.reset(static_cast<int>(n));
   const double kd_over_h = state.has_previous ? gains.kd / substep_s : 0.0;
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const double ex = v_ref_m_per_s(i, 0) - v_m_per_s(i, 0);
-    const double ey = v_ref_m_per_s(i, 1) - v_m_per_s(i, 1);
-    double fx = mass_kg[i] * (gains.kp_per_s * ex + kd_over_h * (ex - state.previous_error_m_per_s(i, 0)));
-    double fy = mass_kg[i] * (gains.kp_per_s * ey + kd_over_h * (ey - state.previous_error_m_per_s(i, 1)));
-    const double magnitude = std::hypot(fx, fy);
-    if (magnitude > max_force_N[i]) {
-      const double shrink = max_force_N[i] / magnitude;
-      fx *= shrink;
-      fy *= shrink;
+  // Robots are independent; fixed chunks (a function of n only) keep it thread-count invariant.
+  const int chunks = chunkCount(n, 16384, 64);
+  defaultThreadPool().run(chunks, [&](int chunk) {
+    const Eigen::Index begin = n * chunk / chunks, end = n * (chunk + 1) / chunks;
+    for (Eigen::Index i = begin; i < end; ++i) {
+      const double ex = v_ref_m_per_s(i, 0) - v_m_per_s(i, 0);
+      const double ey = v_ref_m_per_s(i, 1) - v_m_per_s(i, 1);
+      double fx = mass_kg[i] * (gains.kp_per_s * ex + kd_over_h * (ex - state.previous_error_m_per_s(i, 0)));
+      double fy = mass_kg[i] * (gains.kp_per_s * ey + kd_over_h * (ey - state.previous_error_m_per_s(i, 1)));
+      const double magnitude = std::hypot(fx, fy);
+      if (magnitude > max_force_N[i]) {
+        const double shrink = max_force_N[i] / magnitude;
+        fx *= shrink;
+        fy *= shrink;
+      }
+      forces_out(i, 0) = fx;
+      forces_out(i, 1) = fy;
+      state.previous_error_m_per_s(i, 0) = ex;
+      state.previous_error_m_per_s(i, 1) = ey;
     }
-    forces_out(i, 0) = fx;
-    forces_out(i, 1) = fy;
-    state.previous_error_m_per_s(i, 0) = ex;
-    state.previous_error_m_per_s(i, 1) = ey;
-  }
+  });
   state.has_previous = true;
 }
 

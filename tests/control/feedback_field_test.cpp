@@ -1,3 +1,4 @@
+#include <swarm/common/parallel.hpp>
 #include <swarm/common/rng.hpp>
 #include <swarm/control/feedback_field.hpp>
 
@@ -180,6 +181,27 @@ TEST(FeedbackFieldTest, RejectsMismatchedFields) {
   PointArray p = PointArray::Constant(2, 2, 0.5), v;
   p(1, 0) = NAN;
   EXPECT_THROW(sampleVelocityTargets(g, g.zeros(), g.zeros(), p, 1.0, v), InputError);
+}
+
+TEST(FeedbackFieldTest, SamplingIsIdenticalForOneAndTwoThreads) {
+  // 50,000 robots span several fixed chunks, so two threads really split the work.
+  const Grid grid{32, 24, 1.0, 0.75};
+  GridField vx = grid.zeros(), vy = grid.zeros();
+  Rng rng(11);
+  for (Eigen::Index k = 0; k < vx.size(); ++k) {
+    vx.data()[k] = rng.uniform(-2, 2);
+    vy.data()[k] = rng.uniform(-2, 2);
+  }
+  PointArray positions(50000, 2);
+  for (Eigen::Index i = 0; i < positions.rows(); ++i) positions.row(i) << rng.uniform(0, 1), rng.uniform(0, 0.75);
+  PointArray one(50000, 2), two(50000, 2);
+  setDefaultThreadCount(1);
+  const int limited_one = sampleVelocityTargets(grid, vx, vy, positions, 1.0, one);
+  setDefaultThreadCount(2);
+  const int limited_two = sampleVelocityTargets(grid, vx, vy, positions, 1.0, two);
+  EXPECT_GT(limited_one, 0);
+  EXPECT_EQ(limited_one, limited_two);
+  EXPECT_TRUE(one == two);
 }
 
 }  // namespace

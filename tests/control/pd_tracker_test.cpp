@@ -1,3 +1,5 @@
+#include <swarm/common/parallel.hpp>
+#include <swarm/common/rng.hpp>
 #include <swarm/control/pd_tracker.hpp>
 
 #include <gtest/gtest.h>
@@ -56,6 +58,24 @@ TEST(PdTrackerTest, ValidateGainsRejectsUnstableOrInvalidGains) {
   EXPECT_THROW(validateGains(PdGains{20.0, 0.0}, 0.0), InputError);
   EXPECT_THROW(validateGains(PdGains{300.0, 0.0}, 0.01), InputError);  // kp h = 3 > 2
   EXPECT_THROW(validateGains(PdGains{20.0, 1.0}, 0.01), InputError);   // kd = 1
+}
+
+TEST(PdTrackerTest, ForcesAreIdenticalForOneAndTwoThreads) {
+  const int n = 40000;  // several fixed chunks
+  Rng rng(5);
+  PointArray v_ref(n, 2), v(n, 2);
+  for (int i = 0; i < n; ++i) v_ref.row(i) << rng.normal(), rng.normal(), v.row(i) << rng.normal(), rng.normal();
+  const ScalarArray mass = ScalarArray::Constant(n, 0.01), limit = ScalarArray::Constant(n, 0.02);
+  const PdGains gains{20.0, 0.2};
+  PdTrackerState state_one, state_two;
+  PointArray one(n, 2), two(n, 2);
+  setDefaultThreadCount(1);
+  for (int k = 0; k < 2; ++k) computeTrackerForces(gains, mass, limit, v_ref, v, 0.005, state_one, one);
+  setDefaultThreadCount(2);
+  for (int k = 0; k < 2; ++k) computeTrackerForces(gains, mass, limit, v_ref, v, 0.005, state_two, two);
+  EXPECT_TRUE(one == two);
+  EXPECT_TRUE(state_one.previous_error_m_per_s == state_two.previous_error_m_per_s);
+  EXPECT_LE(one.rowwise().norm().maxCoeff(), 0.02 * (1 + 1e-12));
 }
 
 }  // namespace
