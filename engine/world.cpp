@@ -58,11 +58,16 @@ void World::Impl::buildStatics() {
   b2BodyDef def;  // static by default
   statics = world.CreateBody(&def);
 
-  // Walls: boxes as thick as the arena's larger side, outside it, overlapping at the corners, so a
-  // robot pushed hard into a wall is pushed back out rather than through a thin edge.
+  // Walls: boxes outside the arena, overlapping at the corners, so a robot pushed hard into a wall
+  // is pushed back out rather than through a thin edge. They are a few robot diameters thick (and
+  // more than Box2D's 2-unit maximum translation per step), not arena-sized: huge static boxes
+  // bloat the broad-phase tree's upper nodes so that every query descends into them, which made a
+  // Box2D step 17x slower at 100,000 robots (docs/performance.md).
   const float ax = static_cast<float>(0.5 * description.arena.width_m * scale);
   const float ay = static_cast<float>(0.5 * description.arena.height_m * scale);
-  const float t = 2.0f * std::max(ax, ay);
+  double largest_radius_m = 0.0;
+  for (const RobotBody& body : description.robots) largest_radius_m = std::max(largest_radius_m, body.radius_m);
+  const float t = static_cast<float>(std::max(4.0 * b2_maxTranslation, 8.0 * largest_radius_m * scale));
   const struct {
     b2Vec2 centre, half;
   } walls[] = {{{-ax - 0.5f * t, 0.0f}, {0.5f * t, ay + t}},
