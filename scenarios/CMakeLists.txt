@@ -5,6 +5,7 @@ add_library(swarm_scenario
   simulation.cpp
   outputs.cpp
   run.cpp
+  suite.cpp
 )
 target_include_directories(swarm_scenario PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(swarm_scenario PUBLIC swarm_engine swarm_control swarm_render
@@ -15,6 +16,10 @@ function(swarm_add_scenario name)
   target_link_libraries(${name} PRIVATE swarm_scenario swarm_warnings)
 endfunction()
 swarm_add_scenario(transport)
+# The scenario suite (issue 5, docs/scenarios.md).
+foreach(scenario obstacles crowding mixed failures relay spell large)
+  swarm_add_scenario(${scenario})
+endforeach()
 
 add_executable(engine_demo apps/engine_demo.cpp)
 target_link_libraries(engine_demo PRIVATE swarm_engine swarm_control swarm_warnings)

@@ -3,6 +3,7 @@
 #include <swarm/common/hash.hpp>
 #include <swarm/render/render.hpp>
 #include <swarm/scenario/outputs.hpp>
+#include <swarm/scenario/suite.hpp>
 
 #include <chrono>
 #include <cmath>
@@ -132,7 +133,10 @@ class RunRecorder {
   RunRecorder(const ScenarioConfig& config, const Simulation& simulation, const std::string& dir)
       : config_(config), simulation_(simulation), dir_(dir) {
     metrics_ = CheckedFile(dir + "/metrics.csv");
-    metrics_.write("t,l2_error,mass,mean_speed,max_speed,mean_target_speed,limited_fraction,contacts,max_overlap\n");
+    // Obstacle runs add the stuck count (definition in simulation.hpp).
+    with_stuck_ = !simulation.model().world.obstacles.empty();
+    metrics_.write(std::string("t,l2_error,mass,mean_speed,max_speed,mean_target_speed,limited_fraction,contacts,max_overlap") +
+                   (with_stuck_ ? ",stuck\n" : "\n"));
     if (config.trajectory) {
       trajectory_ = CheckedFile(dir + "/trajectory.csv");
       trajectory_.write("t,id,x,y,vx,vy\n");
@@ -200,6 +204,7 @@ class RunRecorder {
 
   std::size_t framesWritten() const { return frames_ ? frames_->framesWritten() : 0; }
   const std::vector<double>& sampleErrors() const { return sample_errors_; }
+  const std::vector<double>& sampleTimes() const { return sample_times_; }
 
  private:
   void recordSample() {
@@ -208,10 +213,12 @@ class RunRecorder {
     const Eigen::VectorXd speed = s.velocities_m_per_s.rowwise().norm();
     const Eigen::VectorXd target_speed = s.velocity_targets_m_per_s.rowwise().norm();
     char row[512];
-    std::snprintf(row, sizeof row, "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.6f,%d,%.9g\n", s.time_s, s.l2_error, s.mass,
-                  speed.mean(), speed.maxCoeff(), target_speed.mean(),
-                  static_cast<double>(s.limited_count) / static_cast<double>(n), s.contacts.touching_pairs,
-                  s.contacts.max_penetration_m);
+    int length = std::snprintf(row, sizeof row, "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.6f,%d,%.9g", s.time_s, s.l2_error,
+                               s.mass, speed.mean(), speed.maxCoeff(), target_speed.mean(),
+                               static_cast<double>(s.limited_count) / static_cast<double>(n),
+                               s.contacts.touching_pairs, s.contacts.max_penetration_m);
+    if (with_stuck_) length += std::snprintf(row + length, sizeof row - static_cast<std::size_t>(length), ",%d", s.stuck_count);
+    std::snprintf(row + length, sizeof row - static_cast<std::size_t>(length), "\n");
     metrics_.write(row, std::strlen(row));
     sample_times_.push_back(s.time_s);
     sample_errors_.push_back(s.l2_error);
@@ -227,7 +234,7 @@ class RunRecorder {
     }
     if (config_.fields) {
       p_hat_.append(s.p_hat);
-      p_star_.append(simulation_.model().p_star);
+      p_star_.append(s.p_star);
       vx_.append(s.vx_m_per_s);
       vy_.append(s.vy_m_per_s);
     }
@@ -268,7 +275,7 @@ class RunRecorder {
     snapshot.radii_m = m.radius_m;
     snapshot.velocity_targets_m_per_s = s.velocity_targets_m_per_s;
     snapshot.p_hat = s.p_hat;
-    snapshot.p_star = m.p_star;
+    snapshot.p_star = s.p_star;
     snapshot.vx = s.vx_m_per_s;
     snapshot.vy = s.vy_m_per_s;
     snapshot.obstacles = obstacleOutlines(m.world);
@@ -305,6 +312,7 @@ class RunRecorder {
   std::optional<render::FrameOutput> frames_;
   std::vector<render::Snapshot> figure_snapshots_;
   std::vector<double> sample_times_, sample_errors_;
+  bool with_stuck_ = false;
   std::size_t next_figure_ = 0;
   double next_sample_s_ = 0.0, next_frame_s_ = 0.0, next_flush_s_ = 1.0;
 };
@@ -322,11 +330,51 @@ std::string parametersJson(const ScenarioConfig& config, const SimulationModel& 
   return parameters.str();
 }
 
-std::string profileJson(const StageProfile& p, double outputs_s) {
+std::string profileJson(const StageProfile& p, double outputs_s, double box2d_step_s) {
   JsonObject profile;
   profile.add("kde", p.kde).add("field", p.field).add("sampling", p.sampling).add("tracker", p.tracker)
       .add("physics", p.physics).add("outputs", outputs_s).add("total", p.total + outputs_s);
+  if (box2d_step_s > 0.0)  // Box2D's own stepping time and the whole loop's cost relative to it
+    profile.add("box2d_step", box2d_step_s).add("loop_over_box2d", (p.total + outputs_s) / box2d_step_s);
   return profile.str();
+}
+
+// The suite's extra keys (docs/scenarios.md): packing check, failure recovery, mixed and relay counts.
+void addSuiteSummary(JsonObject& summary, const ScenarioConfig& config, const Simulation& simulation,
+                     const RunRecorder& recorder) {
+  const SimulationModel& m = simulation.model();
+  const SimulationState& s = simulation.state();
+  if (!m.world.obstacles.empty()) summary.add("stuck_final", s.stuck_count);
+  JsonObject packing;
+  packing.add("peak_target_density_per_m2", m.packing.peak_density_per_m2)
+      .add("required_area_fraction", m.packing.required_area_fraction)
+      .add("packing_limit", m.packing.limit)
+      .add("cap_density_per_m2", m.packing.cap_density_per_m2)
+      .add("feasible", m.packing.feasible)
+      .add("capped", config.feasible_target && !m.packing.feasible)
+      .add("l2_error_final_vs_uncapped_target", control::l2Distance(m.grid, s.p_hat, m.p_star_uncapped))
+      .add("l2_error_final_vs_capped_target", control::l2Distance(m.grid, s.p_hat, m.p_star_capped))
+      .add("contacts_final", s.contacts.touching_pairs)
+      .add("max_overlap_final_m", s.contacts.max_penetration_m);
+  summary.add("packing", packing);
+  if (m.robots_b > 0) summary.add("robots_b", m.robots_b);
+  if (!m.target_sequence.empty()) summary.add("target_index_final", s.target_index);
+  if (!m.failing_robots.empty()) {
+    const RecoveryReport r = measureRecovery(recorder.sampleTimes(), recorder.sampleErrors(), config.fail_time_s);
+    JsonObject failure;
+    failure.add("failed_robots", static_cast<int>(m.failing_robots.size()))
+        .add("fail_time_s", config.fail_time_s)
+        .add("fail_mode", config.fail_mode == FailMode::Vanish ? "vanish" : "obstacle")
+        .add("happened", s.failed)
+        .add("active_in_estimate", s.active_count)
+        .add("l2_error_before", r.l2_before)
+        .add("l2_error_peak_after", r.l2_peak_after)
+        .add("peak_time_s", r.peak_time_s)
+        .add("l2_error_final", r.l2_final);
+    if (r.recovery_time_s) failure.add("recovery_time_s", *r.recovery_time_s);
+    else failure.addRaw("recovery_time_s", "null");
+    summary.add("failure", failure);
+  }
 }
 
 void printProgress(const SimulationState& s, double duration_s, double wall_s) {
@@ -346,7 +394,8 @@ RunResult runScenario(const ScenarioDefinition& definition, const ScenarioConfig
     throw InputError("--video needs the ffmpeg program, which is not on PATH (install the Debian package ffmpeg)");
   if (config.frames || config.video) render::parseLayout(config.layout);  // bad layout fails before the run
 
-  const auto obstacles = definition.make_obstacles ? definition.make_obstacles(config) : std::vector<engine::Obstacle>{};
+  // A scenario's own obstacles, else the obstacle-layout parameter's.
+  const auto obstacles = definition.make_obstacles ? definition.make_obstacles(config) : makeLayoutObstacles(config);
   Simulation simulation(config, obstacles);
   for (const auto& warning : simulation.warnings()) std::fprintf(stderr, "%s: warning: %s\n", definition.name.c_str(), warning.c_str());
 
@@ -404,8 +453,9 @@ RunResult runScenario(const ScenarioDefinition& definition, const ScenarioConfig
       .add("realtime_factor", loop_seconds > 0 ? s.time_s / loop_seconds : 0.0)
       .add("frames_written", static_cast<std::int64_t>(recorder.framesWritten()))
       .add("final_positions_hash", std::to_string(hashArray(s.positions_m)))
-      .addRaw("profile", profileJson(simulation.profile(), outputs_s))
+      .addRaw("profile", profileJson(simulation.profile(), outputs_s, simulation.box2dStepSeconds()))
       .addRaw("parameters", parametersJson(config, simulation.model()));
+  addSuiteSummary(summary, config, simulation, recorder);
   std::string warnings = "[";
   for (const auto& w : simulation.warnings()) warnings += (warnings.size() > 1 ? ", " : "") + jsonString(w);
   summary.addRaw("warnings", warnings + "]");

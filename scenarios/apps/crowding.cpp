@@ -1,0 +1,95 @@
+// An infeasible target: two blobs whose peaks ask for ~2.5x the area discs of 1 cm can pack.
+// Always runs twice, with the target as given (out/crowding/uncapped) and capped at the packing
+// limit (--feasible-target, out/crowding/capped), then writes compare.md and compare.csv: final
+// L2 error against both targets, contacts and overlap (docs/scenarios.md).
+#include <swarm/scenario/outputs.hpp>
+#include <swarm/scenario/run.hpp>
+#include <swarm/scenario/suite.hpp>
+
+#include <csignal>
+#include <cstdio>
+#include <fstream>
+#include <iterator>
+
+namespace {
+
+using namespace swarm::scenario;
+
+std::atomic<int> g_stop_signal{0};
+extern "C" void handleCrowdingStopSignal(int signal_number) { g_stop_signal.store(signal_number); }
+
+std::string readFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+std::string number(const std::string& summary, const char* key) {
+  const auto value = findJsonNumber(summary, key);
+  if (!value) return "";
+  char text[32];
+  std::snprintf(text, sizeof text, "%.4g", *value);
+  return text;
+}
+
+int run(const ScenarioDefinition& definition, int argc, char** argv) {
+  const ParsedCommandLine parsed = parseCommandLine(definition, argc, argv);
+  if (parsed.exit_now) {
+    std::fputs(parsed.printed.c_str(), stdout);
+    return parsed.exit_code;
+  }
+  std::signal(SIGINT, handleCrowdingStopSignal);
+  std::signal(SIGTERM, handleCrowdingStopSignal);
+  const std::string dir = parsed.config.outputDirectory();
+  makeWritableDirectory(dir);
+  std::string csv = "run,feasible_target,l2_error_initial,l2_error_final_vs_uncapped_target,"
+                    "l2_error_final_vs_capped_target,contacts_final,max_overlap_final_m\n";
+  std::string md = "| run | l2 initial | final l2 vs uncapped target | final l2 vs capped target | contacts | max overlap [m] |\n"
+                   "| --- | --- | --- | --- | --- | --- |\n";
+  for (const bool capped : {false, true}) {
+    ScenarioConfig config = parsed.config;
+    config.feasible_target = capped;
+    config.out_dir = dir + (capped ? "/capped" : "/uncapped");
+    const RunResult result = runScenario(definition, config, &g_stop_signal);
+    if (result.interrupted) return result.signal_number == SIGTERM ? kExitSigterm : kExitSigint;
+    const std::string summary = readFile(config.out_dir + "/summary.json");
+    const std::string name = capped ? "capped" : "uncapped";
+    const std::string fields[] = {number(summary, "l2_error_initial"), number(summary, "l2_error_final_vs_uncapped_target"),
+                                  number(summary, "l2_error_final_vs_capped_target"), number(summary, "contacts_final"),
+                                  number(summary, "max_overlap_final_m")};
+    csv += name + "," + (capped ? "true" : "false");
+    md += "| " + name;
+    for (const auto& field : fields) {
+      csv += "," + field;
+      md += " | " + field;
+    }
+    csv += "\n";
+    md += " |\n";
+  }
+  writeFileAtomically(dir + "/compare.csv", csv);
+  writeFileAtomically(dir + "/compare.md", "# crowding: target as given vs capped at the packing limit\n\n" + md);
+  if (!parsed.config.quiet) std::fprintf(stderr, "%s", md.c_str());
+  return kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ScenarioDefinition crowding;
+  crowding.name = "crowding";
+  crowding.description = "an infeasible target (denser than discs can pack), run as given and capped; writes compare.md";
+  crowding.set_defaults = [](ScenarioConfig& c) {
+    c.radius_m = 0.01;    // 1024 discs cover 32% of the arena
+    c.mass_kg = 0.04;     // same areal density as the paper's robots
+    c.target = "two-blobs";
+    c.duration_s = 20.0;
+  };
+  try {
+    return run(crowding, argc, argv);
+  } catch (const swarm::InputError& error) {
+    std::fprintf(stderr, "crowding: error: %s\n", error.what());
+    return kExitBadInput;
+  } catch (const std::exception& error) {
+    std::fprintf(stderr, "crowding: error: %s\n", error.what());
+    return kExitRuntimeError;
+  }
+}

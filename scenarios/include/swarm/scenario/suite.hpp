@@ -1,0 +1,39 @@
+// Pieces the scenario suite (issue 5) shares: obstacle layouts, the failure-recovery report and
+// reading numbers back from a run's summary.json.
+#pragma once
+
+#include <swarm/engine/world_description.hpp>
+#include <swarm/scenario/config.hpp>
+
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace swarm::scenario {
+
+// The obstacles of config.obstacle_layout, sized relative to the arena (W x H):
+//   none:     nothing;
+//   gap-wall: a wall of boxes 0.04 W thick across x = W/2, cut by 3 gaps of gap-width each,
+//             centred at y = H/4, H/2, 3H/4;
+//   pillars:  discs of radius 0.06 min(W, H) in 3 staggered columns at x = 0.35 W, 0.5 W, 0.65 W
+//             (4, 3, 4 discs), so every path across passes between pillars.
+std::vector<engine::Obstacle> makeLayoutObstacles(const ScenarioConfig& config);
+
+// How the error recovers from a failure at fail_time_s, from sampled (t, l2_error).
+struct RecoveryReport {
+  double l2_before = 0.0;       // last sample before fail_time
+  double l2_peak_after = 0.0;   // largest sample at or after fail_time
+  double l2_final = 0.0;        // last sample
+  double peak_time_s = 0.0;
+  std::optional<double> recovery_time_s;  // from fail_time to the first sample after the peak
+                                          // within factor * l2_before; 0 if the error never left
+                                          // that band, empty if it never came back
+};
+RecoveryReport measureRecovery(const std::vector<double>& times_s, const std::vector<double>& l2_error,
+                               double fail_time_s, double factor = 1.2);
+
+// The number written for "key" in a JSON text of JsonObject's format (first occurrence); empty if
+// absent or null.
+std::optional<double> findJsonNumber(const std::string& json, const std::string& key);
+
+}  // namespace swarm::scenario

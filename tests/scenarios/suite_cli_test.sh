@@ -1,0 +1,55 @@
+#!/usr/bin/env bash
+# Every executable of the scenario suite runs briefly with its own defaults and writes valid
+# outputs: metrics.csv with rows, summary.json with the common keys and the scenario's own.
+set -euo pipefail
+bin="$1"
+out="$(mktemp -d)"
+trap 'rm -rf "$out"' EXIT
+fail() { echo "FAIL: $*" >&2; exit 1; }
+
+check() {  # check NAME DIR KEY... : metrics rows and summary keys
+  local name="$1" dir="$2"; shift 2
+  [[ -s "$dir/metrics.csv" ]] || fail "$name: no metrics.csv"
+  local rows; rows=$(($(wc -l < "$dir/metrics.csv") - 1))
+  (( rows >= 3 )) || fail "$name: metrics.csv has $rows rows"
+  python3 -c 'import json,sys; json.load(open(sys.argv[1]))' "$dir/summary.json" || fail "$name: summary.json invalid"
+  for key in l2_error_initial l2_error_final packing "$@"; do
+    grep -q "\"$key\"" "$dir/summary.json" || fail "$name: summary.json lacks $key"
+  done
+}
+
+short=(--duration 0.5 --quiet)
+"$bin/obstacles" "${short[@]}" --robots 200 --out "$out/obstacles"
+check obstacles "$out/obstacles" stuck_final
+head -1 "$out/obstacles/metrics.csv" | grep -q ',stuck$' || fail "obstacles: no stuck column"
+"$bin/obstacles" "${short[@]}" --robots 200 --obstacle-layout pillars --out "$out/pillars"
+check pillars "$out/pillars" stuck_final
+
+"$bin/crowding" "${short[@]}" --robots 300 --out "$out/crowding" 2> "$out/crowding.err" || fail "crowding exit"
+check crowding-uncapped "$out/crowding/uncapped" l2_error_final_vs_capped_target
+check crowding-capped "$out/crowding/capped" l2_error_final_vs_uncapped_target
+[[ $(wc -l < "$out/crowding/compare.csv") -eq 3 ]] || fail "crowding: compare.csv rows"
+grep -q '| capped |' "$out/crowding/compare.md" || fail "crowding: compare.md"
+"$bin/crowding" --duration 0.2 --robots 1024 --out "$out/crowding-warn" 2> "$out/warn.err"
+grep -q 'infeasible target' "$out/warn.err" || fail "crowding: no infeasibility warning"
+
+"$bin/mixed" "${short[@]}" --robots 200 --out "$out/mixed"
+check mixed "$out/mixed" robots_b
+"$bin/failures" "${short[@]}" --robots 200 --fail-time 0.2 --out "$out/failures"
+check failures "$out/failures" failure recovery_time_s l2_error_peak_after
+"$bin/relay" "${short[@]}" --robots 200 --targets 'two-blobs@0,ring@0.2' --out "$out/relay"
+check relay "$out/relay" target_index_final
+"$bin/relay" "${short[@]}" --robots 200 --targets '' --moving-blob-period 2 --out "$out/blob"
+check blob "$out/blob"
+"$bin/spell" "${short[@]}" --robots 500 --out "$out/spell"
+check spell "$out/spell"
+"$bin/large" --duration 0.3 --quiet --robots 5000 --physics ideal --out "$out/large"
+check large "$out/large"
+
+# Bad relay specs stop before the run with exit code 2 and a clear message.
+set +e
+"$bin/relay" --targets 'ring@5' --quiet --out "$out/bad" 2> "$out/bad.err"; rc=$?
+set -e
+[[ $rc -eq 2 ]] || fail "relay: bad targets exit $rc"
+grep -q 'first target must start at 0' "$out/bad.err" || fail "relay: message: $(cat "$out/bad.err")"
+echo "suite_cli: all scenarios ran"

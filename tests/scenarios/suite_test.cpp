@@ -1,0 +1,232 @@
+// The scenario suite's semantics (docs/scenarios.md): packing check and cap, failures, relay
+// switches, mixed proportions, obstacle layouts, recovery report.
+#include <swarm/scenario/simulation.hpp>
+#include <swarm/scenario/suite.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace swarm::scenario {
+namespace {
+
+ScenarioConfig small(PhysicsMode physics, int robots = 200) {
+  ScenarioConfig c;
+  c.physics = physics;
+  c.robots = robots;
+  c.duration_s = 1.0;
+  c.quiet = true;
+  return c;
+}
+
+bool hasWarning(const Simulation& s, const std::string& text) {
+  for (const auto& w : s.warnings())
+    if (w.find(text) != std::string::npos) return true;
+  return false;
+}
+
+TEST(Crowding, WarnsForAnInfeasibleTargetOnly) {
+  ScenarioConfig c = small(PhysicsMode::Box2d, 1024);
+  c.radius_m = 0.01;  // the crowding defaults: two blobs ask for ~2.5x the packing limit
+  Simulation crowded(c);
+  EXPECT_FALSE(crowded.model().packing.feasible);
+  EXPECT_TRUE(hasWarning(crowded, "infeasible target")) << "no packing warning";
+  EXPECT_TRUE(hasWarning(crowded, "0.9069"));
+  c.radius_m = 0.005;  // the paper's robots fit
+  Simulation paper(c);
+  EXPECT_TRUE(paper.model().packing.feasible);
+  EXPECT_FALSE(hasWarning(paper, "infeasible target"));
+}
+
+TEST(Crowding, FeasibleTargetIsCappedAtThePackingLimitWithMassOne) {
+  ScenarioConfig c = small(PhysicsMode::Box2d, 1024);
+  c.radius_m = 0.01;
+  c.feasible_target = true;
+  Simulation simulation(c);
+  const auto& m = simulation.model();
+  const double cap = control::kHexagonalPackingFraction / (1024 * M_PI * 0.01 * 0.01);
+  EXPECT_NEAR(m.packing.cap_density_per_m2, cap, 1e-9);
+  EXPECT_LE(m.p_star.maxCoeff(), cap * (1 + 1e-12));
+  EXPECT_NEAR(control::integrate(m.grid, m.p_star), 1.0, 1e-12);
+  EXPECT_GT(m.p_star_uncapped.maxCoeff(), 2.0 * cap);
+  EXPECT_EQ(simulation.state().p_star, m.p_star);  // the controller tracks the capped one
+}
+
+// Runs until the failure has happened and then 0.4 s more; returns the failed robots' positions
+// at the failure and at the end.
+std::pair<PointArray, PointArray> failedPositions(Simulation& simulation) {
+  while (!simulation.state().failed) simulation.advance();
+  const auto& failing = simulation.model().failing_robots;
+  PointArray at_failure(static_cast<Eigen::Index>(failing.size()), 2), at_end = at_failure;
+  for (std::size_t k = 0; k < failing.size(); ++k) at_failure.row(static_cast<Eigen::Index>(k)) = simulation.state().positions_m.row(failing[k]);
+  for (int step = 0; step < 20; ++step) simulation.advance();
+  for (std::size_t k = 0; k < failing.size(); ++k) at_end.row(static_cast<Eigen::Index>(k)) = simulation.state().positions_m.row(failing[k]);
+  return {at_failure, at_end};
+}
+
+TEST(Failures, FailedRobotsStopInBothPhysicsModes) {
+  for (const PhysicsMode physics : {PhysicsMode::Ideal, PhysicsMode::Box2d}) {
+    ScenarioConfig c = small(physics);
+    c.fail_fraction = 0.25;
+    c.fail_time_s = 0.2;
+    Simulation simulation(c);
+    EXPECT_EQ(simulation.model().failing_robots.size(), 50u);
+    const auto [at_failure, at_end] = failedPositions(simulation);
+    EXPECT_NEAR(simulation.state().time_s, 0.6, 1e-9);
+    EXPECT_LT((at_end - at_failure).cwiseAbs().maxCoeff(), 1e-9) << "failed robots moved";
+    for (const int i : simulation.model().failing_robots)
+      EXPECT_EQ(simulation.state().velocity_targets_m_per_s.row(i).norm(), 0.0);
+    // The others still move.
+    EXPECT_GT(simulation.state().velocities_m_per_s.rowwise().norm().maxCoeff(), 0.0);
+  }
+}
+
+// p_hat against a fresh KDE of the given robots.
+double estimateMismatch(const Simulation& simulation, bool only_responsive) {
+  const auto& m = simulation.model();
+  const auto& s = simulation.state();
+  PointArray counted(s.positions_m.rows(), 2);
+  Eigen::Index n = 0;
+  for (Eigen::Index i = 0; i < s.positions_m.rows(); ++i)
+    if (!only_responsive || s.responsive[static_cast<std::size_t>(i)] != 0) counted.row(n++) = s.positions_m.row(i);
+  counted.conservativeResize(n, 2);
+  control::KernelDensityEstimator kde(m.grid, m.config.bandwidth_m, static_cast<int>(s.positions_m.rows()));
+  GridField expected;
+  kde.estimate(counted, expected);
+  return (expected - s.p_hat).cwiseAbs().maxCoeff() / expected.maxCoeff();
+}
+
+TEST(Failures, EstimateFollowsTheFailMode) {
+  for (const FailMode mode : {FailMode::Vanish, FailMode::Obstacle}) {
+    ScenarioConfig c = small(PhysicsMode::Box2d);
+    c.fail_fraction = 0.3;
+    c.fail_time_s = 0.1;
+    c.fail_mode = mode;
+    Simulation simulation(c);
+    for (int step = 0; step < 10; ++step) simulation.advance();
+    ASSERT_TRUE(simulation.state().failed);
+    const bool vanish = mode == FailMode::Vanish;
+    EXPECT_EQ(simulation.state().active_count, vanish ? 140 : 200);
+    EXPECT_LT(estimateMismatch(simulation, vanish), 1e-9);   // the chosen semantics
+    EXPECT_GT(estimateMismatch(simulation, !vanish), 1e-3);  // and not the other
+  }
+}
+
+TEST(Relay, TargetSwitchesAtTheSwitchTimes) {
+  ScenarioConfig c = small(PhysicsMode::Ideal);
+  c.targets = "two-blobs@0,ring@0.2,cosine:1,0,0.5@0.3";
+  Simulation simulation(c);
+  const auto& m = simulation.model();
+  control::TargetOptions options;
+  options.smoothing_m = c.target_smoothing_m;
+  options.floor_fraction = c.target_floor;
+  const GridField blobs = control::makeTargetDensity("two-blobs", m.grid, m.obstacle_mask, options);
+  const GridField ring = control::makeTargetDensity("ring", m.grid, m.obstacle_mask, options);
+  const GridField cosine = control::makeTargetDensity("cosine:1,0,0.5", m.grid, m.obstacle_mask, options);
+  for (int step = 0; step <= 20; ++step) {
+    if (step > 0) simulation.advance();
+    const double t = simulation.state().time_s;
+    const GridField& expected = t < 0.2 - 1e-9 ? blobs : (t < 0.3 - 1e-9 ? ring : cosine);
+    EXPECT_EQ(simulation.state().p_star, expected) << "t = " << t;
+    EXPECT_NEAR(simulation.state().l2_error, control::l2Distance(m.grid, simulation.state().p_hat, expected), 1e-12);
+  }
+}
+
+TEST(Relay, MovingBlobMovesAndKeepsMassOne) {
+  ScenarioConfig c = small(PhysicsMode::Ideal);
+  c.moving_blob_period_s = 2.0;
+  Simulation simulation(c);
+  const GridField start = simulation.state().p_star;
+  for (int step = 0; step < 25; ++step) simulation.advance();  // a quarter turn
+  const auto& p = simulation.state().p_star;
+  EXPECT_NEAR(control::integrate(simulation.model().grid, p), 1.0, 1e-12);
+  Eigen::Index r0, c0, r1, c1;
+  start.maxCoeff(&r0, &c0);
+  p.maxCoeff(&r1, &c1);
+  EXPECT_GT(c0, 50);  // starts right of the centre (angle 0) ...
+  EXPECT_GT(r1, 50);  // ... a quarter turn later it is above it
+  EXPECT_NEAR(static_cast<double>(c1), 31.5, 1.0);
+}
+
+TEST(Mixed, TwoRadiiInTheGivenProportion) {
+  ScenarioConfig c = small(PhysicsMode::Box2d, 400);
+  c.fraction_b = 0.25;
+  c.radius_b_m = 0.01;
+  c.mass_b_kg = 0.04;
+  Simulation simulation(c);
+  const auto& m = simulation.model();
+  const int big = static_cast<int>((m.radius_m.array() == 0.01).count());
+  const int small_count = static_cast<int>((m.radius_m.array() == 0.005).count());
+  EXPECT_EQ(big, 100);
+  EXPECT_EQ(small_count, 300);
+  EXPECT_EQ(m.robots_b, 100);
+  for (int i = 0; i < 400; ++i) {
+    EXPECT_EQ(m.world.robots[static_cast<std::size_t>(i)].radius_m, m.radius_m(i));
+    EXPECT_EQ(m.mass_kg(i), m.radius_m(i) == 0.01 ? 0.04 : 0.01);
+    EXPECT_DOUBLE_EQ(m.max_force_N(i), m.mass_kg(i) * c.max_accel_m_per_s2);
+  }
+  // Evenly spread over the indices: every block of 40 holds 10.
+  for (int block = 0; block < 10; ++block)
+    EXPECT_EQ((m.radius_m.segment(block * 40, 40).array() == 0.01).count(), 10);
+}
+
+TEST(Obstacles, GapWallLeavesThreeGapsAndPillarsAreStaggered) {
+  ScenarioConfig c;
+  c.obstacle_layout = "gap-wall";
+  engine::WorldDescription world;
+  world.obstacles = makeLayoutObstacles(c);
+  EXPECT_EQ(world.obstacles.size(), 4u);
+  for (const double y : {0.25, 0.5, 0.75}) EXPECT_FALSE(engine::isInsideAnyObstacle(world, Vec2(0.5, y)));
+  for (const double y : {0.1, 0.4, 0.6, 0.9}) EXPECT_TRUE(engine::isInsideAnyObstacle(world, Vec2(0.5, y)));
+  EXPECT_FALSE(engine::isInsideAnyObstacle(world, Vec2(0.5, 0.25 + 0.029)));
+  c.obstacle_layout = "pillars";
+  EXPECT_EQ(makeLayoutObstacles(c).size(), 11u);
+  c.obstacle_layout = "none";
+  EXPECT_TRUE(makeLayoutObstacles(c).empty());
+}
+
+TEST(Obstacles, RobotsPushedIntoAWallAreStuck) {
+  ScenarioConfig c = small(PhysicsMode::Box2d, 300);
+  c.initial = "left";
+  c.target = "right";
+  c.gap_width_m = 0.011;  // barely wider than a robot: the wall holds the swarm back
+  c.sigma_m2_per_s = 0.0;
+  c.alpha_m2_per_s = 0.3;
+  c.obstacle_layout = "gap-wall";
+  Simulation simulation(c, makeLayoutObstacles(c));
+  EXPECT_EQ(simulation.state().stuck_count, 0);
+  int most = 0;
+  for (int step = 0; step < 200; ++step) {
+    simulation.advance();
+    most = std::max(most, simulation.state().stuck_count);
+    if (simulation.state().time_s < 1.0 - 1e-9) {
+      EXPECT_EQ(simulation.state().stuck_count, 0);  // needs 1 s
+    }
+  }
+  EXPECT_GT(most, 10);
+}
+
+TEST(Recovery, BeforePeakFinalAndRecoveryTime) {
+  const std::vector<double> t = {0, 1, 2, 3, 4, 5, 6};
+  const std::vector<double> e = {1.0, 0.5, 0.4, 0.9, 0.6, 0.45, 0.3};
+  const RecoveryReport r = measureRecovery(t, e, 2.5);
+  EXPECT_DOUBLE_EQ(r.l2_before, 0.4);
+  EXPECT_DOUBLE_EQ(r.l2_peak_after, 0.9);
+  EXPECT_DOUBLE_EQ(r.peak_time_s, 3.0);
+  EXPECT_DOUBLE_EQ(r.l2_final, 0.3);
+  ASSERT_TRUE(r.recovery_time_s.has_value());
+  EXPECT_DOUBLE_EQ(*r.recovery_time_s, 2.5);  // 0.45 <= 1.2 * 0.4 at t = 5
+  EXPECT_FALSE(measureRecovery(t, {1, 1, 0.1, 1, 1, 1, 1}, 2.5).recovery_time_s.has_value());
+  EXPECT_EQ(measureRecovery(t, {1, 1, 0.4, 0.45, 0.42, 0.4, 0.4}, 2.5).recovery_time_s, 0.0);  // stayed within 1.2x
+}
+
+TEST(SummaryNumbers, FindsNestedKeysAndRejectsNull) {
+  const std::string json = "{\n  \"a\": 1.5,\n  \"packing\": {\n    \"b\": -2e-3\n  },\n  \"c\": null\n}";
+  EXPECT_EQ(findJsonNumber(json, "a"), 1.5);
+  EXPECT_EQ(findJsonNumber(json, "b"), -2e-3);
+  EXPECT_FALSE(findJsonNumber(json, "c").has_value());
+  EXPECT_FALSE(findJsonNumber(json, "d").has_value());
+}
+
+}  // namespace
+}  // namespace swarm::scenario
