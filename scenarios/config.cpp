@@ -44,8 +44,17 @@ std::string formatShort(double value) {
 std::string quoteToml(const std::string& text) {
   std::string out = "\"";
   for (char c : text) {
-    if (c == '"' || c == '\\') out += '\\';
-    out += c;
+    const auto byte = static_cast<unsigned char>(c);
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (byte < 0x20 || byte == 0x7F) {  // control characters are not allowed raw in a TOML string
+      char escape[8];
+      std::snprintf(escape, sizeof escape, "\\u%04X", byte);
+      out += escape;
+    } else {
+      out += c;
+    }
   }
   return out + "\"";
 }
@@ -172,6 +181,21 @@ ParameterSpec switchParam(std::string name, std::string help, bool ScenarioConfi
   return spec;
 }
 
+// A string parameter with a fixed set of values.
+ParameterSpec choiceParam(std::string name, std::string help, std::string ScenarioConfig::*member,
+                          std::vector<std::string> choices) {
+  std::string allowed;
+  for (const auto& choice : choices) allowed += (allowed.empty() ? "" : " | ") + choice;
+  ParameterSpec spec = stringParam(std::move(name), std::move(help), member, allowed, false);
+  spec.parse = [member, choices, allowed](ScenarioConfig& c, const std::string& text) {
+    const std::string value = trim(text);
+    if (std::find(choices.begin(), choices.end(), value) == choices.end())
+      throw InputError("unknown value; allowed: " + allowed);
+    c.*member = value;
+  };
+  return spec;
+}
+
 // "AxB" or "A" (square), both positive integers within [lo, hi].
 std::pair<int, int> parsePairText(const std::string& raw, long long lo, long long hi, const std::string& allowed) {
   const std::string text = trim(raw);
@@ -192,8 +216,18 @@ std::vector<ParameterSpec> buildSpecs() {
   specs.push_back(doubleParam("restitution", "", "coefficient of restitution", &C::restitution, between(0, 1)));
   specs.push_back(stringParam("initial", "initial distribution (target-spec grammar)", &C::initial,
                               "a target spec such as uniform, two-blobs, ring, image:PATH", false));
+  specs.push_back(doubleParam("radius-b", "m", "radius of the second robot type (mixed swarms)", &C::radius_b_m,
+                              positive()));
+  specs.push_back(doubleParam("mass-b", "kg", "mass of the second robot type", &C::mass_b_kg, positive()));
+  specs.push_back(doubleParam("fraction-b", "", "fraction of robots of the second type (0 = one type)",
+                              &C::fraction_b, between(0, 1)));
   specs.push_back(doubleParam("arena-width", "m", "arena extent in x", &C::arena_width_m, positive()));
   specs.push_back(doubleParam("arena-height", "m", "arena extent in y", &C::arena_height_m, positive()));
+  specs.push_back(choiceParam("obstacle-layout",
+                              "static obstacles: none, gap-wall (a wall of boxes across x = W/2 with 3 gaps), "
+                              "pillars (3 staggered columns of discs)",
+                              &C::obstacle_layout, {"none", "gap-wall", "pillars"}));
+  specs.push_back(doubleParam("gap-width", "m", "width of each gap of the gap-wall", &C::gap_width_m, positive()));
   specs.push_back(doubleParam("duration", "s", "simulated time", &C::duration_s, positive()));
   specs.push_back(doubleParam("dt", "s", "control period", &C::dt_s, positive()));
   specs.push_back(intParam("substeps", "", "physics substeps per control period", &C::substeps, 1, 1000));
@@ -251,12 +285,46 @@ std::vector<ParameterSpec> buildSpecs() {
                               &C::target_smoothing_m, nonNegative()));
   specs.push_back(doubleParam("target-floor", "", "target floor, as a fraction of the uniform density",
                               &C::target_floor, Range{0, 1, true, false, false}));
+  specs.push_back(switchParam("feasible-target",
+                              "cap p_star at the hexagonal packing limit 0.9069 / (N pi r^2), excess mass "
+                              "water-filled into the other cells",
+                              &C::feasible_target));
+  ParameterSpec targets = stringParam("targets", "relay: target sequence SPEC@T,SPEC@T,... (T in s, first 0); "
+                                      "empty = the fixed `target`", &C::targets,
+                                      "empty or SPEC@T,... with T ascending from 0, e.g. two-blobs@0,ring@10", true);
+  targets.parse = [](C& c, const std::string& text) {
+    if (!trim(text).empty()) parseTargetSequence(text);
+    c.targets = trim(text);
+  };
+  specs.push_back(targets);
+  specs.push_back(doubleParam("moving-blob-period", "s",
+                              "> 0: the target is a Gaussian blob circling the arena centre once per period "
+                              "(radius 0.3 min(W, H)); 0 = off", &C::moving_blob_period_s, nonNegative()));
+  specs.push_back(doubleParam("moving-blob-std", "m", "standard deviation of the moving blob", &C::moving_blob_std_m,
+                              positive()));
   specs.push_back(doubleParam("kp", "1/s", "PD tracker proportional gain", &C::kp_per_s, positive()));
   specs.push_back(doubleParam("kd", "", "PD tracker derivative gain", &C::kd, between(0, 0.99)));
   specs.push_back(doubleParam("max-accel", "m/s^2", "tracker force limit per unit mass", &C::max_accel_m_per_s2,
                               positive(true)));
   specs.push_back(intParam("velocity-iterations", "", "Box2D velocity iterations", &C::velocity_iterations, 1, 100));
   specs.push_back(intParam("position-iterations", "", "Box2D position iterations", &C::position_iterations, 1, 100));
+
+  specs.push_back(doubleParam("fail-fraction", "", "fraction of robots that stop responding at fail-time",
+                              &C::fail_fraction, between(0, 1)));
+  specs.push_back(doubleParam("fail-time", "s", "time at which the failing robots stop", &C::fail_time_s,
+                              nonNegative()));
+  ParameterSpec fail_mode;
+  fail_mode.name = "fail-mode";
+  fail_mode.help = "obstacle: failed robots become static and still count in the estimate; vanish: static and "
+                   "left out of the estimate";
+  fail_mode.allowed = "obstacle or vanish";
+  fail_mode.parse = [](C& c, const std::string& text) {
+    if (trim(text) == "obstacle") c.fail_mode = FailMode::Obstacle;
+    else if (trim(text) == "vanish") c.fail_mode = FailMode::Vanish;
+    else throw InputError("unknown mode; allowed: obstacle or vanish");
+  };
+  fail_mode.format = [](const C& c) { return quoteToml(c.fail_mode == FailMode::Obstacle ? "obstacle" : "vanish"); };
+  specs.push_back(fail_mode);
 
   specs.push_back(stringParam("out", "output directory (default out/<scenario>)", &C::out_dir, "a directory path",
                               true));
@@ -359,6 +427,47 @@ std::string tomlNodeText(const toml::node& node, const std::string& where) {
 
 }  // namespace
 
+std::vector<TargetSwitch> parseTargetSequence(const std::string& text) {
+  const auto fail = [&](const std::string& why) {
+    return InputError("target sequence '" + text + "': " + why +
+                      " (expected SPEC@T,SPEC@T,... with times in s, the first 0, strictly ascending)");
+  };
+  std::vector<TargetSwitch> sequence;
+  std::string pending;  // spec pieces up to the next '@' (specs may hold commas)
+  std::stringstream stream(text);
+  for (std::string item; std::getline(stream, item, ',');) {
+    pending += (pending.empty() ? "" : ",") + item;
+    const auto at = pending.rfind('@');
+    if (at == std::string::npos) continue;
+    TargetSwitch entry;
+    entry.spec = trim(pending.substr(0, at));
+    const std::string time_text = trim(pending.substr(at + 1));
+    pending.clear();
+    if (entry.spec.empty()) throw fail("empty spec before '@" + time_text + "'");
+    try {
+      entry.time_s = parseDoubleText(time_text, false, "a time >= 0");
+    } catch (const InputError&) {
+      throw fail("time '" + time_text + "' of '" + entry.spec + "' is not a number");
+    }
+    if (entry.time_s < 0) throw fail("negative time " + time_text);
+    if (sequence.empty() && entry.time_s != 0.0) throw fail("the first target must start at 0, not " + time_text);
+    if (!sequence.empty() && entry.time_s <= sequence.back().time_s)
+      throw fail("time " + time_text + " of '" + entry.spec + "' is not after " + formatShort(sequence.back().time_s));
+    sequence.push_back(entry);
+  }
+  if (!trim(pending).empty()) throw fail("'" + trim(pending) + "' has no '@TIME'");
+  if (sequence.empty()) throw fail("no targets");
+  return sequence;
+}
+
+bool isRobotTypeB(int index, double fraction_b) {
+  return std::floor((index + 1) * fraction_b + 0.5) > std::floor(index * fraction_b + 0.5);
+}
+
+int robotsOfTypeB(int robots, double fraction_b) {
+  return static_cast<int>(std::floor(robots * fraction_b + 0.5));
+}
+
 const std::vector<ParameterSpec>& parameterSpecs() {
   static const std::vector<ParameterSpec> specs = buildSpecs();
   return specs;
@@ -404,17 +513,23 @@ void setParameter(ScenarioConfig& config, const std::string& name, const std::st
 void applyConfigFile(ScenarioConfig& config, const std::string& path) {
   std::ifstream file(path, std::ios::binary);
   if (!file) throw InputError("config file '" + path + "': cannot be opened");
+  std::ostringstream text;
+  text << file.rdbuf();
+  applyConfigText(config, text.str(), path);
+}
+
+void applyConfigText(ScenarioConfig& config, const std::string& text, const std::string& source_name) {
   toml::table table;
   try {
-    table = toml::parse(file, path);
+    table = toml::parse(text, source_name);
   } catch (const toml::parse_error& error) {
     const auto& where = error.source().begin;
-    throw InputError("config file '" + path + "', line " + std::to_string(where.line) + ", column " +
+    throw InputError("config file '" + source_name + "', line " + std::to_string(where.line) + ", column " +
                      std::to_string(where.column) + ": " + std::string(error.description()));
   }
   for (const auto& [key, node] : table) {
     const std::string name(key.str());
-    const std::string where = "config file '" + path + "'";
+    const std::string where = "config file '" + source_name + "'";
     setParameter(config, name, tomlNodeText(node, where + ": key '" + name + "'"), where);
   }
 }
@@ -435,6 +550,26 @@ std::vector<std::string> validateConfig(const ScenarioConfig& c) {
   if (2.0 * c.radius_m >= min_extent)
     throw InputError("radius = " + formatDouble(c.radius_m) + " m: a robot's diameter must be smaller than the arena (" +
                      formatDouble(min_extent) + " m)");
+  if (c.fraction_b > 0.0 && 2.0 * c.radius_b_m >= min_extent)
+    throw InputError("radius-b = " + formatDouble(c.radius_b_m) + " m: a robot's diameter must be smaller than the arena (" +
+                     formatDouble(min_extent) + " m)");
+  if (c.obstacle_layout == "gap-wall" && c.gap_width_m <= 2.0 * std::max(c.radius_m, c.fraction_b > 0 ? c.radius_b_m : 0.0))
+    warnings.push_back("gap-width = " + formatDouble(c.gap_width_m) +
+                       " m is not wider than a robot: no robot can pass the wall");
+  if (c.obstacle_layout == "gap-wall" && 3.0 * c.gap_width_m >= c.arena_height_m)
+    throw InputError("gap-width = " + formatDouble(c.gap_width_m) + " m: three gaps must fit in arena-height = " +
+                     formatDouble(c.arena_height_m) + " m");
+  if (!c.targets.empty()) {
+    const auto sequence = parseTargetSequence(c.targets);
+    if (c.moving_blob_period_s > 0.0)
+      throw InputError("targets and moving-blob-period are both set: choose a target sequence or a moving blob");
+    if (sequence.back().time_s >= c.duration_s)
+      warnings.push_back("targets: the switch at " + formatDouble(sequence.back().time_s) +
+                         " s is not before the end of the run (duration = " + formatDouble(c.duration_s) + " s)");
+  }
+  if (c.fail_fraction > 0.0 && c.fail_time_s >= c.duration_s)
+    warnings.push_back("fail-time = " + formatDouble(c.fail_time_s) + " s is not before the end of the run (duration = " +
+                       formatDouble(c.duration_s) + " s): no robot fails");
   if (c.dt_s > c.duration_s)
     throw InputError("dt = " + formatDouble(c.dt_s) + " s is longer than duration = " + formatDouble(c.duration_s) +
                      " s");

@@ -1,10 +1,16 @@
 swarm_add_test_suite(scenario_tests
-  SOURCES config_test.cpp outputs_test.cpp simulation_test.cpp run_test.cpp
+  SOURCES config_test.cpp outputs_test.cpp simulation_test.cpp run_test.cpp determinism_test.cpp
   LIBS swarm_scenario)
 
 # The executables as a user meets them: exit codes and messages for bad input, SIGINT mid-run.
 add_test(NAME transport_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/transport_cli_test.sh $<TARGET_FILE:transport>)
 set_tests_properties(transport_cli PROPERTIES LABELS "cli" TIMEOUT 300)
+# SIGTERM, SIGINT (with video) and SIGKILL mid-run: what each leaves on disk.
+add_test(NAME transport_interrupt COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/interrupt_test.sh $<TARGET_FILE:transport>)
+set_tests_properties(transport_interrupt PROPERTIES LABELS "cli" TIMEOUT 300)
+# docs/config.md is generated from the parameter table: it must match a fresh `transport --help`.
+add_test(NAME config_reference COMMAND ${PROJECT_SOURCE_DIR}/scripts/config-reference --check $<TARGET_FILE:transport>)
+set_tests_properties(config_reference PROPERTIES LABELS "cli")
 
 # Batches (sweep, robustness): the shared machinery, then both executables end to end.
 target_sources(scenario_tests PRIVATE batch_test.cpp)
@@ -12,3 +18,8 @@ target_link_libraries(scenario_tests PRIVATE swarm_batch)
 add_test(NAME sweep_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sweep_cli_test.sh $<TARGET_FILE_DIR:sweep>)
 set_tests_properties(sweep_cli PROPERTIES LABELS "cli" TIMEOUT 300)
 add_dependencies(scenario_tests sweep robustness)
+
+# The scenario suite (issue 5): semantics in-process, then every executable end to end.
+target_sources(scenario_tests PRIVATE suite_test.cpp)
+add_test(NAME suite_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/suite_cli_test.sh $<TARGET_FILE_DIR:transport>)
+set_tests_properties(suite_cli PROPERTIES LABELS "cli" TIMEOUT 300)

@@ -168,5 +168,95 @@ TEST(Config, CrossFieldValidation) {
   }
 }
 
+// applyConfigText is applyConfigFile without the file: same parsing, same messages.
+TEST(Config, ConfigTextReadsLikeAFile) {
+  ScenarioConfig c;
+  applyConfigText(c, "robots = 12\nmax_speed = \"inf\"\n", "inline.toml");
+  EXPECT_EQ(c.robots, 12);
+  EXPECT_TRUE(std::isinf(c.max_speed_m_per_s));
+  try {
+    applyConfigText(c, "robots = 10\nalpha = = 3\n", "inline.toml");
+    FAIL() << "expected a syntax error";
+  } catch (const InputError& error) {
+    EXPECT_NE(std::string(error.what()).find("'inline.toml', line 2"), std::string::npos) << error.what();
+  }
+}
+
+// Found by config_fuzz: a string value holding a control character (here "\r", legal as an escape in
+// the TOML file) was printed raw by --print-config, which TOML forbids, so --config could not read it back.
+TEST(Config, PrintConfigEscapesControlCharacters) {
+  ScenarioConfig c;
+  applyConfigText(c, "out = \"run\\r1\\tx\\u007F\"\n", "fuzz.toml");
+  ASSERT_EQ(c.out_dir, "run\r1\tx\x7F");
+  const std::string printed = formatConfigToml(c);
+  ScenarioConfig reread;
+  ASSERT_NO_THROW(applyConfigText(reread, printed, "printed.toml")) << printed;
+  EXPECT_EQ(reread.out_dir, c.out_dir);
+  EXPECT_EQ(formatConfigToml(reread), printed);
+}
+
+TEST(Config, SuiteParametersParseAndValidate) {
+  ScenarioConfig c;
+  setParameter(c, "fail-mode", "vanish", "--set");
+  EXPECT_EQ(c.fail_mode, FailMode::Vanish);
+  EXPECT_THROW(setParameter(c, "fail-mode", "explode", "--set"), InputError);
+  EXPECT_THROW(setParameter(c, "fail-fraction", "1.5", "--set"), InputError);
+  EXPECT_THROW(setParameter(c, "obstacle-layout", "maze", "--set"), InputError);
+  setParameter(c, "obstacle-layout", "pillars", "--set");
+  EXPECT_EQ(c.obstacle_layout, "pillars");
+  setParameter(c, "feasible-target", "true", "--set");
+  EXPECT_TRUE(c.feasible_target);
+  try {
+    setParameter(c, "targets", "ring@5", "--targets");
+    FAIL() << "a sequence not starting at 0 was accepted";
+  } catch (const InputError& error) {
+    EXPECT_NE(std::string(error.what()).find("first target must start at 0"), std::string::npos) << error.what();
+  }
+
+  // Relations: second radius against the arena, relay vs moving blob, gaps against the arena.
+  ScenarioConfig mixed;
+  mixed.fraction_b = 0.5;
+  mixed.radius_b_m = 0.6;
+  EXPECT_THROW(validateConfig(mixed), InputError);
+  mixed.fraction_b = 0.0;  // the second radius is unused then
+  EXPECT_NO_THROW(validateConfig(mixed));
+  ScenarioConfig both;
+  both.targets = "ring@0";
+  both.moving_blob_period_s = 5.0;
+  EXPECT_THROW(validateConfig(both), InputError);
+  ScenarioConfig gaps;
+  gaps.obstacle_layout = "gap-wall";
+  gaps.gap_width_m = 0.4;
+  EXPECT_THROW(validateConfig(gaps), InputError);
+  gaps.gap_width_m = 0.008;  // narrower than a robot: a warning
+  EXPECT_FALSE(validateConfig(gaps).empty());
+  ScenarioConfig late;
+  late.fail_fraction = 0.1;
+  late.fail_time_s = 100.0;
+  const auto warnings = validateConfig(late);
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("no robot fails"), std::string::npos);
+}
+
+TEST(Config, TargetSequenceGrammar) {
+  const auto sequence = parseTargetSequence("two-blobs@0, cosine:1,0,0.5@10 ,image:a,b.png@20");
+  ASSERT_EQ(sequence.size(), 3u);
+  EXPECT_EQ(sequence[0].spec, "two-blobs");
+  EXPECT_EQ(sequence[1].spec, "cosine:1,0,0.5");
+  EXPECT_DOUBLE_EQ(sequence[1].time_s, 10.0);
+  EXPECT_EQ(sequence[2].spec, "image:a,b.png");
+  for (const char* bad : {"", "ring", "ring@0,corner", "ring@0,corner@0", "ring@0,corner@x", "@0", "ring@-1"})
+    EXPECT_THROW(parseTargetSequence(bad), InputError) << bad;
+}
+
+TEST(Config, TypeBRobotsAreSpreadEvenly) {
+  for (const double f : {0.0, 0.1, 0.25, 0.5, 1.0}) {
+    int count = 0;
+    for (int i = 0; i < 1000; ++i) count += isRobotTypeB(i, f) ? 1 : 0;
+    EXPECT_EQ(count, robotsOfTypeB(1000, f)) << f;
+    EXPECT_EQ(count, static_cast<int>(std::lround(1000 * f))) << f;
+  }
+}
+
 }  // namespace
 }  // namespace swarm::scenario

@@ -14,6 +14,7 @@ namespace swarm::scenario {
 
 enum class PhysicsMode { Box2d, Ideal };
 enum class ControllerMode { Feedback, None };
+enum class FailMode { Obstacle, Vanish };  // failed robots: static and still estimated / static and not estimated
 
 struct ScenarioConfig {
   std::string scenario = "transport";  // executable name, used for the default output directory
@@ -25,10 +26,16 @@ struct ScenarioConfig {
   double friction = 0.3;               // Coulomb coefficient (robot-robot and robot-wall)
   double restitution = 0.1;            // dimensionless, [0, 1]
   std::string initial = "uniform";     // initial distribution, target-spec grammar
+  // Second robot type (mixed swarms): a fraction_b of the robots has radius_b_m and mass_b_kg.
+  double radius_b_m = 0.01;
+  double mass_b_kg = 0.04;
+  double fraction_b = 0.0;             // [0, 1]; 0 = one type
 
   // Arena
   double arena_width_m = 1.0;
   double arena_height_m = 1.0;
+  std::string obstacle_layout = "none";  // none | gap-wall | pillars (used when the scenario has no own obstacles)
+  double gap_width_m = 0.06;           // width of each gap of the gap-wall
 
   // Time
   double duration_s = 30.0;            // simulated time
@@ -49,6 +56,15 @@ struct ScenarioConfig {
   std::string target = "two-blobs";    // p_star spec
   double target_smoothing_m = 0.02;    // Gaussian blur std applied to the target
   double target_floor = 0.01;          // floor, as a fraction of the uniform density
+  bool feasible_target = false;        // cap p_star at the disc packing limit (control/packing.hpp)
+  std::string targets;                 // relay: "SPEC@T0,SPEC@T1,..." (T0 = 0, ascending); empty = `target`
+  double moving_blob_period_s = 0.0;   // > 0: the target is a blob circling the arena once per period
+  double moving_blob_std_m = 0.08;     // the moving blob's Gaussian std
+
+  // Failures: fail_fraction of the robots stop responding at fail_time_s.
+  double fail_fraction = 0.0;          // [0, 1]
+  double fail_time_s = 10.0;
+  FailMode fail_mode = FailMode::Obstacle;
 
   // PD velocity tracker and Box2D solver
   double kp_per_s = 20.0;
@@ -100,6 +116,21 @@ std::string suggestParameter(const std::string& unknown_name);
 void setParameter(ScenarioConfig& config, const std::string& name, const std::string& value,
                   const std::string& source);
 
+// One entry of a relay target sequence: spec from time_s on.
+struct TargetSwitch {
+  std::string spec;
+  double time_s = 0.0;
+};
+
+// Parses "SPEC@T,SPEC@T,..." (a spec may hold commas, e.g. cosine:1,0,0.5@10: everything up to
+// the next '@' belongs to the spec). Times in s, the first 0, strictly ascending. Throws InputError.
+std::vector<TargetSwitch> parseTargetSequence(const std::string& text);
+
+// Whether robot index is of the second type: spreads round(fraction N) type-b robots evenly over
+// the indices (the placement is random, so this mixes them in space too).
+bool isRobotTypeB(int index, double fraction_b);
+int robotsOfTypeB(int robots, double fraction_b);
+
 // Checks relations between parameters (radius against arena, tracker stability at the substep,
 // memory needed for N, ...). Throws InputError. Returns warnings to print.
 std::vector<std::string> validateConfig(const ScenarioConfig& config);
@@ -109,5 +140,8 @@ std::string formatConfigToml(const ScenarioConfig& config);
 
 // Applies a TOML file (flat table of parameters). Throws InputError naming the file and key.
 void applyConfigFile(ScenarioConfig& config, const std::string& path);
+
+// The same for TOML text already in memory (the fuzzer's entry point); source_name stands for the file in messages.
+void applyConfigText(ScenarioConfig& config, const std::string& text, const std::string& source_name);
 
 }  // namespace swarm::scenario

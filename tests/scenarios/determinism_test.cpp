@@ -1,0 +1,41 @@
+// Bitwise determinism of a whole scenario: a fixed short run ends at pinned positions, in any
+// build type (Release, ASan) and on every repetition. A changed hash means the numbers changed:
+// intended (then update the pin and say why in the commit) or not (a bug, e.g. uninitialised
+// memory, iteration over unordered containers, or time-dependent seeding).
+#include <swarm/common/hash.hpp>
+#include <swarm/scenario/simulation.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cstdint>
+
+namespace swarm::scenario {
+namespace {
+
+std::uint64_t finalPositionsHash(PhysicsMode physics) {
+  ScenarioConfig c;
+  c.physics = physics;
+  c.robots = 256;
+  c.duration_s = 1.0;
+  c.seed = 7;
+  c.quiet = true;
+  Simulation simulation(c);
+  const auto steps = static_cast<std::int64_t>(c.duration_s / c.dt_s + 0.5);
+  while (simulation.state().steps < steps) simulation.advance();
+  return hashArray(simulation.state().positions_m);
+}
+
+TEST(Determinism, Box2dFinalPositionsArePinned) {
+  const std::uint64_t hash = finalPositionsHash(PhysicsMode::Box2d);
+  EXPECT_EQ(hash, finalPositionsHash(PhysicsMode::Box2d)) << "two identical runs differ";
+  EXPECT_EQ(hash, 8291924731481515187ull) << "box2d hash is " << hash;
+}
+
+TEST(Determinism, IdealFinalPositionsArePinned) {
+  const std::uint64_t hash = finalPositionsHash(PhysicsMode::Ideal);
+  EXPECT_EQ(hash, finalPositionsHash(PhysicsMode::Ideal)) << "two identical runs differ";
+  EXPECT_EQ(hash, 13943722992908263802ull) << "ideal hash is " << hash;
+}
+
+}  // namespace
+}  // namespace swarm::scenario
