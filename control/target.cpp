@@ -22,6 +22,9 @@ namespace swarm::control {
 namespace {
 
 constexpr int kMaxImageSidePx = 16384;
+// Decoding takes ~8 bytes a pixel (RGBA + luminance); formats such as TGA "decode" a header alone as
+// zeros, so a 27-byte file could claim 16384 x 13312 px and cost 1.7 GB (found by png_target_fuzz).
+constexpr long long kMaxImagePixels = 64LL * 1024 * 1024;
 constexpr int kMaxWordCodepoints = 256;
 constexpr double kTextPixelHeight = 256.0;  // raster size of the word before resampling
 constexpr double kTextMarginFraction = 0.08;  // of each arena side, left free around the word
@@ -227,6 +230,10 @@ GridField makeImage(const std::string& spec, const std::string& path, const Grid
     throw InputError("target '" + spec + "': '" + path + "' is " + std::to_string(w) + " x " +
                      std::to_string(h) + " px, larger than " + std::to_string(kMaxImageSidePx) +
                      " px on a side");
+  if (static_cast<long long>(w) * h > kMaxImagePixels)
+    throw InputError("target '" + spec + "': '" + path + "' is " + std::to_string(w) + " x " +
+                     std::to_string(h) + " px, more than " + std::to_string(kMaxImagePixels / (1024 * 1024)) +
+                     " Mpx (" + std::to_string(kMaxImagePixels) + " pixels)");
   using PixelPtr = std::unique_ptr<stbi_uc, decltype(&stbi_image_free)>;
   PixelPtr pixels(stbi_load_from_memory(data, size, &w, &h, &channels, 4), &stbi_image_free);
   if (!pixels)

@@ -354,5 +354,16 @@ TEST(TargetTest, PnmIsRefused) {
   expectError("image:" + writeBytes("long.pgm", "P5 3 35999999999999999999999 255\n"), "convert it to PNG");
 }
 
+// Found by png_target_fuzz: a 27-byte file read as TGA claimed 16384 x 13312 px, which stb_image
+// "decodes" from nothing (1.7 GB, seconds). Images are also capped in pixels, from the header.
+TEST(TargetTest, ImageOverThePixelBudgetIsRejectedFromItsHeader) {
+  std::string tga(18, '\0');  // uncompressed true-colour TGA header, no pixel data
+  tga[2] = 2;
+  tga[12] = 0x00, tga[13] = 0x40;  // width 16384, little-endian
+  tga[14] = 0x00, tga[15] = 0x34;  // height 13312
+  tga[16] = 32;                    // bits per pixel
+  expectError("image:" + writeBytes("huge.tga", tga), "more than 64 Mpx");
+}
+
 }  // namespace
 }  // namespace swarm::control
