@@ -28,7 +28,9 @@ std::uint64_t finalPositionsHash(PhysicsMode physics) {
 TEST(Determinism, Box2dFinalPositionsArePinned) {
   const std::uint64_t hash = finalPositionsHash(PhysicsMode::Box2d);
   EXPECT_EQ(hash, finalPositionsHash(PhysicsMode::Box2d)) << "two identical runs differ";
-  EXPECT_EQ(hash, 8291924731481515187ull) << "box2d hash is " << hash;
+  // Re-pinned when the walls became a few diameters thick (ce299d7): robots at the walls resolve
+  // their contacts against different box geometry.
+  EXPECT_EQ(hash, 5180936604327624791ull) << "box2d hash is " << hash;
 }
 
 TEST(Determinism, IdealFinalPositionsArePinned) {
