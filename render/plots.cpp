@@ -15,23 +15,10 @@ namespace {
 constexpr Rgb kInk{30, 30, 30}, kGrid{225, 225, 225}, kCurve{31, 119, 180};
 
 void label(Image& img, float x, float y, float size, TextItem::Align align, const std::string& s, Rgb c = kInk) {
-  TextItem t;
-  t.x = x;
-  t.y = y;
-  t.size_px = size;
-  t.align = align;
-  t.color = c;
-  t.text = s;
-  drawText(img, t);
+  drawLabel(img, x, y, size, align, s, c);
 }
 
-// "10" with a raised, smaller exponent, right-aligned at x.
-void powerOfTen(Image& img, float x, float y, float size, int exponent) {
-  const std::string e = std::to_string(exponent);
-  const float ew = Font::shared().measure(e, size * 0.7f);
-  label(img, x, y - size * 0.45f, size * 0.7f, TextItem::Align::Right, e);
-  label(img, x - ew - 1, y, size, TextItem::Align::Right, "10");
-}
+void powerOfTen(Image& img, float x, float y, float size, int exponent) { drawPowerOfTen(img, x, y, size, exponent, kInk); }
 
 }  // namespace
 

@@ -137,6 +137,25 @@ void drawLine(Image& image, float x0, float y0, float x1, float y1, float width,
 
 void drawText(Image& image, const TextItem& item) { Font::shared().draw(image, item); }
 
+void drawLabel(Image& image, float x, float y, float size_px, TextItem::Align align, const std::string& text,
+               Rgb color) {
+  TextItem item;
+  item.x = x;
+  item.y = y;
+  item.size_px = size_px;
+  item.align = align;
+  item.color = color;
+  item.text = text;
+  drawText(image, item);
+}
+
+void drawPowerOfTen(Image& image, float x, float y, float size_px, int exponent, Rgb color) {
+  const std::string e = std::to_string(exponent);
+  const float ew = Font::shared().measure(e, size_px * 0.7f);
+  drawLabel(image, x, y - size_px * 0.45f, size_px * 0.7f, TextItem::Align::Right, e, color);
+  drawLabel(image, x - ew - 1, y, size_px, TextItem::Align::Right, "10", color);
+}
+
 std::vector<double> niceTicks(double lo, double hi, int target) {
   if (!(hi > lo) || !std::isfinite(lo) || !std::isfinite(hi)) return {lo};
   const double raw = (hi - lo) / std::max(1, target), mag = std::pow(10.0, std::floor(std::log10(raw)));

@@ -38,6 +38,11 @@ void blendPixel(Image& image, int x, int y, Rgb color, float alpha);
 // Anti-aliased segment of the given width (pixel centres at +0.5).
 void drawLine(Image& image, float x0, float y0, float x1, float y1, float width, Rgb color);
 void drawText(Image& image, const TextItem& item);
+// Plot text: a string at (x, y) px of the given size and alignment.
+void drawLabel(Image& image, float x, float y, float size_px, TextItem::Align align, const std::string& text,
+               Rgb color);
+// "10" with a raised, smaller exponent, right-aligned at x (log-axis tick labels).
+void drawPowerOfTen(Image& image, float x, float y, float size_px, int exponent, Rgb color);
 
 // Round tick values in [lo, hi]: a step of {1, 2, 5} x 10^k giving about `target` intervals.
 std::vector<double> niceTicks(double lo, double hi, int target = 4);
