@@ -2,7 +2,7 @@
 // neighbourhood (docs/scenarios.md): robot size and area fraction kept, so the arena side grows as
 // sqrt(N / 1024) (~10 m); alpha grows with the side squared so the modes' decay rates alpha pi^2 / L^2
 // are the paper's; the bandwidth follows the 2-D Silverman rule h ~ L N^(-1/6); the grid keeps
-// h at ~2.7 cells. Short by default: a Box2D step of 100k bodies takes ~0.1 s.
+// h at ~2.7 cells. Short by default: Box2D steps 100k moving bodies in ~0.7 s here.
 #include <swarm/scenario/run.hpp>
 
 #include <cmath>
@@ -22,7 +22,7 @@ int main(int argc, char** argv) {
     c.grid_nx = 128;
     c.grid_ny = 128;
     c.target_smoothing_m = 0.02 * side_m;
-    c.duration_s = 5.0;
+    c.duration_s = 2.0;  // a Box2D step of 100k moving bodies takes ~0.7 s here
     c.substeps = 2;
     c.sample_interval_s = 0.1;
   };
