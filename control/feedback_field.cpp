@@ -106,10 +106,12 @@ int sampleVelocityTargets(const Grid& grid, const GridField& vx, const GridField
         return (1.0 - ty) * lower + ty * upper;
       };
       double ux = bilinear(vx), uy = bilinear(vy);
-      const double speed = std::hypot(ux, uy);
-      if (speed > max_speed_m_per_s) {
+      // Squared comparison: std::hypot's overflow care costs ~20 ns a robot and speeds are far from
+      // overflow; the square root is taken only for the robots that are limited.
+      const double speed_squared = ux * ux + uy * uy;
+      if (speed_squared > max_speed_m_per_s * max_speed_m_per_s) {
         // Same direction, capped magnitude: a departure from the paper (see docs/controller.md).
-        const double shrink = max_speed_m_per_s / speed;
+        const double shrink = max_speed_m_per_s / std::sqrt(speed_squared);
         ux *= shrink;
         uy *= shrink;
         ++limited;

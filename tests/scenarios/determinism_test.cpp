@@ -36,7 +36,8 @@ TEST(Determinism, Box2dFinalPositionsArePinned) {
 TEST(Determinism, IdealFinalPositionsArePinned) {
   const std::uint64_t hash = finalPositionsHash(PhysicsMode::Ideal);
   EXPECT_EQ(hash, finalPositionsHash(PhysicsMode::Ideal)) << "two identical runs differ";
-  EXPECT_EQ(hash, 13943722992908263802ull) << "ideal hash is " << hash;
+  // Re-pinned when speed limiting moved from std::hypot to a squared comparison (last-ulp changes).
+  EXPECT_EQ(hash, 4981524899173353382ull) << "ideal hash is " << hash;
 }
 
 }  // namespace
