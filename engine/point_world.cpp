@@ -95,7 +95,9 @@ void PointWorld::stepParallel(const PointArray& v, double dt_s, double noise_m) 
   const Eigen::Index n = positions_.rows();
   const int chunks = static_cast<int>(streams_.size());
   defaultThreadPool().run(chunks, [&](int c) {
-    Rng& rng = streams_[static_cast<std::size_t>(c)];
+    // A local copy, written back at the end: neighbouring streams share cache lines, and updating
+    // them in place from two threads made two threads slower than one (false sharing).
+    Rng rng = streams_[static_cast<std::size_t>(c)];
     const Eigen::Index begin = static_cast<Eigen::Index>(c) * kParallelRobotsPerChunk;
     const Eigen::Index end = std::min<Eigen::Index>(n, begin + kParallelRobotsPerChunk);
     const double w = arena_.width_m, h = arena_.height_m;
@@ -116,6 +118,7 @@ void PointWorld::stepParallel(const PointArray& v, double dt_s, double noise_m) 
       pos[2 * i] = reflectInto(x, w);
       pos[2 * i + 1] = reflectInto(y, h);
     }
+    streams_[static_cast<std::size_t>(c)] = rng;
   });
 }
 
