@@ -20,7 +20,6 @@ void label(Image& img, float x, float y, float size, TextItem::Align align, cons
   drawLabel(img, x, y, size, align, s, c);
 }
 
-void powerOfTen(Image& img, float x, float y, float size, int exponent) { drawPowerOfTen(img, x, y, size, exponent, kInk); }
 
 }  // namespace
 
@@ -80,18 +79,7 @@ Image drawLinePlot(const std::vector<PlotSeries>& series, const LinePlotOptions&
 
   // Grid and y ticks.
   if (o.log_y) {
-    const int k0 = static_cast<int>(y0d), k1 = static_cast<int>(y1d);
-    for (int k = k0; k <= k1; ++k) {
-      const float y = py(std::pow(10.0, k));
-      if (k > k0 && k < k1) drawLine(img, X0, y, X1, y, 1, kGrid);
-      drawLine(img, X0 - tick, y, X0, y, 1.5f, kInk);
-      powerOfTen(img, X0 - tick - 4, y, font, k);
-      for (int m = 2; m <= 9 && k < k1; ++m) {
-        const float ym = py(m * std::pow(10.0, k));
-        drawLine(img, X0, ym, X1, ym, 1, {242, 242, 242});
-        drawLine(img, X0 - tick * 0.55f, ym, X0, ym, 1, kInk);
-      }
-    }
+    drawLogYAxis(img, static_cast<int>(y0d), static_cast<int>(y1d), X0, X1, py, font, true, kInk, kGrid);
   } else {
     for (double v : niceTicks(y0d, y1d, 5)) {
       const float y = py(v);

@@ -18,7 +18,6 @@ void label(Image& img, float x, float y, float size, TextItem::Align align, cons
   drawLabel(img, x, y, size, align, s, c);
 }
 
-void powerOfTen(Image& img, float x, float y, float size, int exponent) { drawPowerOfTen(img, x, y, size, exponent, kInk); }
 
 }  // namespace
 
@@ -67,16 +66,7 @@ Image drawErrorPlot(const std::vector<double>& t_s, const std::vector<double>& l
   const float tick = font * 0.5f;
 
   // Grid and ticks: decades labelled 10^k, minor ticks at 2..9 x 10^k.
-  for (int k = k0; k <= k1; ++k) {
-    const float y = py(std::pow(10.0, k));
-    if (k > k0 && k < k1) drawLine(img, x0, y, x1, y, 1, kGrid);
-    drawLine(img, x0 - tick, y, x0, y, 1.5f, kInk);
-    powerOfTen(img, x0 - tick - 4, y, font, k);
-    for (int m = 2; m <= 9 && k < k1; ++m) {
-      const float ym = py(m * std::pow(10.0, k));
-      drawLine(img, x0 - tick * 0.55f, ym, x0, ym, 1, kInk);
-    }
-  }
+  drawLogYAxis(img, k0, k1, x0, x1, py, font, false, kInk, kGrid);
   const auto ticks = niceTicks(t0, t1, 6);
   for (double t : ticks) {
     const float x = px(t);

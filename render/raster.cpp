@@ -156,6 +156,22 @@ void drawPowerOfTen(Image& image, float x, float y, float size_px, int exponent,
   drawLabel(image, x - ew - 1, y, size_px, TextItem::Align::Right, "10", color);
 }
 
+void drawLogYAxis(Image& image, int k0, int k1, float x0, float x1, const std::function<float(double)>& y_of,
+                  float font_px, bool minor_grid, Rgb ink, Rgb grid) {
+  const float tick = font_px * 0.5f;
+  for (int k = k0; k <= k1; ++k) {
+    const float y = y_of(std::pow(10.0, k));
+    if (k > k0 && k < k1) drawLine(image, x0, y, x1, y, 1, grid);
+    drawLine(image, x0 - tick, y, x0, y, 1.5f, ink);
+    drawPowerOfTen(image, x0 - tick - 4, y, font_px, k, ink);
+    for (int m = 2; m <= 9 && k < k1; ++m) {
+      const float ym = y_of(m * std::pow(10.0, k));
+      if (minor_grid) drawLine(image, x0, ym, x1, ym, 1, {242, 242, 242});
+      drawLine(image, x0 - tick * 0.55f, ym, x0, ym, 1, ink);
+    }
+  }
+}
+
 std::vector<double> niceTicks(double lo, double hi, int target) {
   if (!(hi > lo) || !std::isfinite(lo) || !std::isfinite(hi)) return {lo};
   const double raw = (hi - lo) / std::max(1, target), mag = std::pow(10.0, std::floor(std::log10(raw)));

@@ -2,6 +2,8 @@
 // composited over GL frames and for the software-drawn plots.
 #pragma once
 
+#include <functional>
+
 #include <map>
 #include <mutex>
 #include <string>
@@ -43,6 +45,11 @@ void drawLabel(Image& image, float x, float y, float size_px, TextItem::Align al
                Rgb color);
 // "10" with a raised, smaller exponent, right-aligned at x (log-axis tick labels).
 void drawPowerOfTen(Image& image, float x, float y, float size_px, int exponent, Rgb color);
+
+// Log-scale y axis of a plot: decades k0..k1 labelled 10^k with a major grid line, minor ticks at
+// 2..9 x 10^k (and faint minor grid lines if minor_grid). y_of maps a value to its pixel row.
+void drawLogYAxis(Image& image, int k0, int k1, float x0, float x1, const std::function<float(double)>& y_of,
+                  float font_px, bool minor_grid, Rgb ink, Rgb grid);
 
 // Round tick values in [lo, hi]: a step of {1, 2, 5} x 10^k giving about `target` intervals.
 std::vector<double> niceTicks(double lo, double hi, int target = 4);
