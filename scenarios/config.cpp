@@ -181,6 +181,32 @@ ParameterSpec switchParam(std::string name, std::string help, bool ScenarioConfi
   return spec;
 }
 
+// An enum parameter spelled by names; `noun` words the error ("unknown mode; allowed: a or b").
+template <class Enum>
+ParameterSpec enumParam(std::string name, std::string help, Enum ScenarioConfig::*member, std::string noun,
+                        std::vector<std::pair<std::string, Enum>> names) {
+  ParameterSpec spec;
+  spec.name = std::move(name);
+  spec.help = std::move(help);
+  for (std::size_t i = 0; i < names.size(); ++i)
+    spec.allowed += (i == 0 ? "" : i + 1 == names.size() ? " or " : ", ") + names[i].first;
+  spec.parse = [member, names, noun = std::move(noun), allowed = spec.allowed](ScenarioConfig& c,
+                                                                                const std::string& text) {
+    for (const auto& [spelling, value] : names)
+      if (trim(text) == spelling) {
+        c.*member = value;
+        return;
+      }
+    throw InputError("unknown " + noun + "; allowed: " + allowed);
+  };
+  spec.format = [member, names](const ScenarioConfig& c) {
+    for (const auto& [spelling, value] : names)
+      if (c.*member == value) return quoteToml(spelling);
+    return quoteToml("?");
+  };
+  return spec;
+}
+
 // A string parameter with a fixed set of values.
 ParameterSpec choiceParam(std::string name, std::string help, std::string ScenarioConfig::*member,
                           std::vector<std::string> choices) {
@@ -236,31 +262,11 @@ std::vector<ParameterSpec> buildSpecs() {
   specs.push_back(intParam("seed", "", "random seed (same seed, same run)", &C::seed, 0,
                            std::numeric_limits<long long>::max()));
 
-  ParameterSpec physics;
-  physics.name = "physics";
-  physics.help = "box2d: disc robots with collisions; ideal: the paper's point-robot model";
-  physics.allowed = "box2d or ideal";
-  physics.parse = [](C& c, const std::string& text) {
-    if (trim(text) == "box2d") c.physics = PhysicsMode::Box2d;
-    else if (trim(text) == "ideal") c.physics = PhysicsMode::Ideal;
-    else throw InputError("unknown mode; allowed: box2d or ideal");
-  };
-  physics.format = [](const C& c) { return quoteToml(c.physics == PhysicsMode::Box2d ? "box2d" : "ideal"); };
-  specs.push_back(physics);
-
-  ParameterSpec controller;
-  controller.name = "controller";
-  controller.help = "feedback: the paper's law; none: zero velocity targets (open loop)";
-  controller.allowed = "feedback or none";
-  controller.parse = [](C& c, const std::string& text) {
-    if (trim(text) == "feedback") c.controller = ControllerMode::Feedback;
-    else if (trim(text) == "none") c.controller = ControllerMode::None;
-    else throw InputError("unknown controller; allowed: feedback or none");
-  };
-  controller.format = [](const C& c) {
-    return quoteToml(c.controller == ControllerMode::Feedback ? "feedback" : "none");
-  };
-  specs.push_back(controller);
+  specs.push_back(enumParam("physics", "box2d: disc robots with collisions; ideal: the paper's point-robot model",
+                            &C::physics, "mode", {{"box2d", PhysicsMode::Box2d}, {"ideal", PhysicsMode::Ideal}}));
+  specs.push_back(enumParam("controller", "feedback: the paper's law; none: zero velocity targets (open loop)",
+                            &C::controller, "controller",
+                            {{"feedback", ControllerMode::Feedback}, {"none", ControllerMode::None}}));
 
   specs.push_back(doubleParam("alpha", "m^2/s", "feedback diffusivity alpha", &C::alpha_m2_per_s, positive()));
   specs.push_back(doubleParam("sigma", "m^2/s", "robot diffusion sigma (actuator noise)", &C::sigma_m2_per_s,
@@ -313,18 +319,10 @@ std::vector<ParameterSpec> buildSpecs() {
                               &C::fail_fraction, between(0, 1)));
   specs.push_back(doubleParam("fail-time", "s", "time at which the failing robots stop", &C::fail_time_s,
                               nonNegative()));
-  ParameterSpec fail_mode;
-  fail_mode.name = "fail-mode";
-  fail_mode.help = "obstacle: failed robots become static and still count in the estimate; vanish: static and "
-                   "left out of the estimate";
-  fail_mode.allowed = "obstacle or vanish";
-  fail_mode.parse = [](C& c, const std::string& text) {
-    if (trim(text) == "obstacle") c.fail_mode = FailMode::Obstacle;
-    else if (trim(text) == "vanish") c.fail_mode = FailMode::Vanish;
-    else throw InputError("unknown mode; allowed: obstacle or vanish");
-  };
-  fail_mode.format = [](const C& c) { return quoteToml(c.fail_mode == FailMode::Obstacle ? "obstacle" : "vanish"); };
-  specs.push_back(fail_mode);
+  specs.push_back(enumParam("fail-mode",
+                            "obstacle: failed robots become static and still count in the estimate; vanish: static and "
+                            "left out of the estimate",
+                            &C::fail_mode, "mode", {{"obstacle", FailMode::Obstacle}, {"vanish", FailMode::Vanish}}));
 
   specs.push_back(stringParam("out", "output directory (default out/<scenario>)", &C::out_dir, "a directory path",
                               true));
