@@ -6,9 +6,21 @@
 #include <box2d/box2d.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <string>
 #include <vector>
+
+// Box2D 2.4.1 times every island it solves with gettimeofday (b2Island::Solve: six calls per
+// island, and every free robot is its own island): at N = 1,024 that was 25% of a b2World::Step
+// on this machine (perf, docs/performance.md), for a profile nothing here reads. These
+// definitions interpose on the shared library's exported b2Timer (its calls go through the PLT),
+// so Box2D's internal timers cost nothing; World::step times each b2World::Step itself. If a
+// Box2D build binds its timers internally this is silently inert (only slower):
+// World::box2dInternalTimersDisabled() reports which.
+b2Timer::b2Timer() : m_start_sec(0), m_start_usec(0) {}
+void b2Timer::Reset() {}
+float b2Timer::GetMilliseconds() const { return 0.0f; }
 
 namespace swarm::engine {
 namespace {
@@ -51,7 +63,7 @@ struct World::Impl {
   PointArray positions_m;
   PointArray velocities_m_per_s;
   ContactStats contacts;
-  double box2d_step_ms = 0.0;  // sum of b2World::GetProfile().step over every Step
+  double box2d_step_s = 0.0;  // wall time inside b2World::Step, summed over every call
 };
 
 void World::Impl::buildStatics() {
@@ -211,9 +223,10 @@ void World::step(const PointArray& forces_N, double substep_s, int substeps) {
       w.robots[i]->ApplyForceToCenter(
           b2Vec2(static_cast<float>(fx * w.scale), static_cast<float>(fy * w.scale)), false);
     }
+    const auto start = std::chrono::steady_clock::now();
     w.world.Step(h, w.description.solver.velocity_iterations,
                  w.description.solver.position_iterations);
-    w.box2d_step_ms += w.world.GetProfile().step;
+    w.box2d_step_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
   w.copyOut();
 }
@@ -221,7 +234,14 @@ void World::step(const PointArray& forces_N, double substep_s, int substeps) {
 const PointArray& World::positions() const { return impl_->positions_m; }
 const PointArray& World::velocities() const { return impl_->velocities_m_per_s; }
 const ContactStats& World::contacts() const { return impl_->contacts; }
-double World::box2dStepSeconds() const { return 1e-3 * impl_->box2d_step_ms; }
+double World::box2dStepSeconds() const { return impl_->box2d_step_s; }
+
+bool World::box2dInternalTimersDisabled() {
+  b2Timer timer;
+  volatile double sink = 0.0;  // some work, so a real timer would read > 0
+  for (int i = 0; i < 200000; ++i) sink = sink + std::sqrt(static_cast<double>(i));
+  return timer.GetMilliseconds() == 0.0f;
+}
 
 void World::freezeRobot(int index) {
   if (index < 0 || index >= robotCount())

@@ -340,6 +340,23 @@ TEST(WorldUnits, MaxSafeSpeedFollowsTheInternalScale) {
   EXPECT_EQ(world.description().robots.size(), 3u);
 }
 
+// The engine replaces Box2D's per-island profiling timers (world.cpp) and times each
+// b2World::Step itself: the replacement must be in effect with Debian's shared libbox2d, and the
+// engine's own step time must still be real and grow with the work done.
+TEST(WorldProfile, Box2dTimersAreReplacedAndStepTimeIsMeasured) {
+  EXPECT_TRUE(World::box2dInternalTimersDisabled());
+  const WorldDescription d = sameRobots(200, 0.005, 0.01);
+  Rng rng(5);
+  World world(d, sampleRobotPositions(d, {}, rng), 1);
+  EXPECT_EQ(world.box2dStepSeconds(), 0.0);
+  const PointArray forces = PointArray::Zero(200, 2);
+  world.step(forces, 0.001, 10);
+  const double after_10 = world.box2dStepSeconds();
+  EXPECT_GT(after_10, 0.0);
+  world.step(forces, 0.001, 100);
+  EXPECT_GT(world.box2dStepSeconds(), after_10);
+}
+
 TEST(WorldUnits, ConstantForceGivesFOverMAcceleration) {
   const WorldDescription d = sameRobots(1, 0.004, 0.05);
   PointArray start(1, 2);

@@ -38,10 +38,14 @@ class World {
   const PointArray& velocities() const;   // m/s
   const ContactStats& contacts() const;
 
-  // Wall time Box2D itself spent in b2World::Step (its own b2Profile::step timer), summed over
-  // every substep since construction, in seconds. The physics figures in docs/performance.md
-  // are ratios to it.
+  // Wall time spent inside b2World::Step (steady clock around each call), summed over every
+  // substep since construction, in seconds. The physics figures in docs/performance.md are
+  // ratios to it.
   double box2dStepSeconds() const;
+
+  // True when the engine's no-op replacement of Box2D's internal profiling timers is in effect
+  // (see world.cpp; b2Profile then reads zero, nothing here uses it).
+  static bool box2dInternalTimersDisabled();
 
   // A robot that fails becomes a static obstacle where it stands (force and noise ignored).
   void freezeRobot(int index);
