@@ -64,35 +64,48 @@ PointWorld::PointWorld(const Arena& arena, const PointArray& initial_positions_m
 }
 
 void PointWorld::step(const PointArray& velocities_m_per_s, double dt_s) {
-  if (velocities_m_per_s.rows() != positions_.rows())
+  step(velocities_m_per_s, dt_s, positions_, velocities_);
+}
+
+void PointWorld::step(const PointArray& velocities_m_per_s, double dt_s, PointArray& positions_m,
+                      PointArray& velocities_out_m_per_s) {
+  const Eigen::Index n = robotCount();
+  if (velocities_m_per_s.rows() != n)
     throw InputError("PointWorld::step velocities: " + std::to_string(velocities_m_per_s.rows()) +
-                     " rows, need " + std::to_string(positions_.rows()));
+                     " rows, need " + std::to_string(n));
+  if (positions_m.rows() != n || velocities_out_m_per_s.rows() != n)
+    throw InputError("PointWorld::step state: " + std::to_string(positions_m.rows()) + " and " +
+                     std::to_string(velocities_out_m_per_s.rows()) + " rows, need " +
+                     std::to_string(n));
   if (!std::isfinite(dt_s) || dt_s <= 0.0)
     throw InputError("PointWorld::step dt_s = " + formatNumber(dt_s) +
                      " s: must be finite and > 0");
   const double noise_m = std::sqrt(2.0 * sigma_m2_per_s_ * dt_s);
   if (!streams_.empty()) {
-    stepParallel(velocities_m_per_s, dt_s, noise_m);
+    stepParallel(velocities_m_per_s, dt_s, noise_m, positions_m, velocities_out_m_per_s);
     return;
   }
-  velocities_ = velocities_m_per_s;  // same shape: Eigen copies without reallocating
-  for (Eigen::Index i = 0; i < positions_.rows(); ++i) {
+  for (Eigen::Index i = 0; i < n; ++i) {
     if (!frozen_.empty() && frozen_[static_cast<std::size_t>(i)] != 0) {
-      velocities_.row(i).setZero();
+      velocities_out_m_per_s.row(i).setZero();
       continue;
     }
-    const double x = positions_(i, 0) + velocities_(i, 0) * dt_s + noise_m * rng_.normal();
-    const double y = positions_(i, 1) + velocities_(i, 1) * dt_s + noise_m * rng_.normal();
-    positions_(i, 0) = reflectInto(x, arena_.width_m);
-    positions_(i, 1) = reflectInto(y, arena_.height_m);
+    const double vx = velocities_m_per_s(i, 0), vy = velocities_m_per_s(i, 1);
+    velocities_out_m_per_s(i, 0) = vx;
+    velocities_out_m_per_s(i, 1) = vy;
+    const double x = positions_m(i, 0) + vx * dt_s + noise_m * rng_.normal();
+    const double y = positions_m(i, 1) + vy * dt_s + noise_m * rng_.normal();
+    positions_m(i, 0) = reflectInto(x, arena_.width_m);
+    positions_m(i, 1) = reflectInto(y, arena_.height_m);
   }
 }
 
 // Large N: chunks of kParallelRobotsPerChunk robots, each with its own noise stream
 // (Rng::streamSeed(noise_seed, chunk), ziggurat normals), run on the default pool. The chunking
 // and streams depend on N and the seed only, so any thread count gives the same positions.
-void PointWorld::stepParallel(const PointArray& v, double dt_s, double noise_m) {
-  const Eigen::Index n = positions_.rows();
+void PointWorld::stepParallel(const PointArray& v, double dt_s, double noise_m,
+                              PointArray& positions_m, PointArray& velocities_out_m_per_s) {
+  const Eigen::Index n = robotCount();
   const int chunks = static_cast<int>(streams_.size());
   defaultThreadPool().run(chunks, [&](int c) {
     // A local copy, written back at the end: neighbouring streams share cache lines, and updating
@@ -101,8 +114,8 @@ void PointWorld::stepParallel(const PointArray& v, double dt_s, double noise_m) 
     const Eigen::Index begin = static_cast<Eigen::Index>(c) * kParallelRobotsPerChunk;
     const Eigen::Index end = std::min<Eigen::Index>(n, begin + kParallelRobotsPerChunk);
     const double w = arena_.width_m, h = arena_.height_m;
-    double* const pos = positions_.data();
-    double* const vel = velocities_.data();
+    double* const pos = positions_m.data();
+    double* const vel = velocities_out_m_per_s.data();
     const double* const cmd = v.data();
     for (Eigen::Index i = begin; i < end; ++i) {
       if (!frozen_.empty() && frozen_[static_cast<std::size_t>(i)] != 0) {

@@ -263,9 +263,7 @@ void BM_LoopIdeal(benchmark::State& state) {
   PointArray positions = world.positions(), velocities = world.velocities();
   PointArray targets = PointArray::Zero(s.n, 2);
   const auto period = [&] {
-    world.step(targets, s.dt_s);
-    positions = world.positions();
-    velocities = world.velocities();
+    world.step(targets, s.dt_s, positions, velocities);  // in place, as Simulation does
     kde.estimate(positions, c.p_hat);
     benchmark::DoNotOptimize(control::l2Distance(c.grid, c.p_hat, c.p_star));
     benchmark::DoNotOptimize(control::integrate(c.grid, c.p_hat));

@@ -77,6 +77,13 @@ class PointWorld {
   int robotCount() const { return static_cast<int>(positions_.rows()); }
   void step(const PointArray& velocities_m_per_s, double dt_s);
   const PointArray& positions() const { return positions_; }
+
+  // The same step on state the caller owns (N x 2 each; a simulation's state arrays), so a large
+  // swarm is advanced in place instead of copied out (two 16 MB copies a period at 1M robots).
+  // positions_m is advanced; velocities_out_m_per_s receives the velocity each robot moved with.
+  // Shares the noise streams and frozen flags with step(v, dt): use one form per PointWorld.
+  void step(const PointArray& velocities_m_per_s, double dt_s, PointArray& positions_m,
+            PointArray& velocities_out_m_per_s);
   // The commanded velocity of the last step (point robots have no inertia).
   const PointArray& velocities() const { return velocities_; }
 
@@ -85,7 +92,8 @@ class PointWorld {
   bool isFrozen(int index) const;
 
  private:
-  void stepParallel(const PointArray& velocities_m_per_s, double dt_s, double noise_m);
+  void stepParallel(const PointArray& velocities_m_per_s, double dt_s, double noise_m,
+                    PointArray& positions_m, PointArray& velocities_out_m_per_s);
 
   Arena arena_;
   double sigma_m2_per_s_;
