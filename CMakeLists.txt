@@ -21,7 +21,10 @@ add_library(swarm_warnings INTERFACE)
 target_compile_options(swarm_warnings INTERFACE -Wall -Wextra -Wpedantic
   $<$<BOOL:${SWARM_WERROR}>:-Werror>
   # GCC 12 reports false -Wrestrict positives inside std::string concatenation (GCC PR 105329).
-  $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>)
+  $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>
+  # Nothing reads errno after <cmath> calls; without it std::sqrt inlines to one instruction and
+  # vectorises (results are the same: sqrt is correctly rounded either way).
+  -fno-math-errno)
 if(SWARM_SANITIZE)
   target_compile_options(swarm_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
     -fno-sanitize-recover=undefined)

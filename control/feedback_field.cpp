@@ -76,10 +76,12 @@ int sampleVelocityTargets(const Grid& grid, const GridField& vx, const GridField
   const Eigen::Index n = positions_m.rows();
   if (targets_out.rows() != n) targets_out.resize(n, 2);
 
-  // Fractional cell index of a coordinate, clamped to the outermost cell centres; returns the
-  // lower cell and the weight of the upper one.
-  const auto locate = [](double v_m, double d_m, int cells, int& i0, double& t) {
-    const double u = std::clamp(v_m / d_m - 0.5, 0.0, static_cast<double>(cells - 1));
+  // Fractional cell index of a coordinate (times the inverse spacing: a division per robot and
+  // axis was most of this loop's cost), clamped to the outermost cell centres; returns the lower
+  // cell and the weight of the upper one.
+  const double inv_dx = grid.nx / grid.width_m, inv_dy = grid.ny / grid.height_m;
+  const auto locate = [](double v_m, double inv_d, int cells, int& i0, double& t) {
+    const double u = std::clamp(v_m * inv_d - 0.5, 0.0, static_cast<double>(cells - 1));
     i0 = std::min(static_cast<int>(u), cells - 2);
     t = u - i0;
   };
@@ -88,36 +90,61 @@ int sampleVelocityTargets(const Grid& grid, const GridField& vx, const GridField
   constexpr int kMaxChunks = 64;
   const int chunks = chunkCount(n, 16384, kMaxChunks);
   int limited_per_chunk[kMaxChunks] = {};
+  // Raw restrict pointers: through Eigen's accessors every store to targets_out may alias the
+  // fields and positions, so their data pointers were reloaded for every robot.
+  const double* __restrict__ pos = positions_m.data();
+  const double* __restrict__ fx = vx.data();
+  const double* __restrict__ fy = vy.data();
+  double* __restrict__ out = targets_out.data();
+  const int nx = grid.nx;
+  const double max_squared = max_speed_m_per_s * max_speed_m_per_s;
   defaultThreadPool().run(chunks, [&](int chunk) {
     const Eigen::Index begin = n * chunk / chunks, end = n * (chunk + 1) / chunks;
     int limited = 0;
-    for (Eigen::Index i = begin; i < end; ++i) {
-      const double x = positions_m(i, 0), y = positions_m(i, 1);
-      if (!std::isfinite(x) || !std::isfinite(y))
-        throw InputError("sampleVelocityTargets: robot " + std::to_string(i) +
-                         " has a non-finite position");
-      int ix = 0, iy = 0;
-      double tx = 0.0, ty = 0.0;
-      locate(x, grid.dx(), grid.nx, ix, tx);
-      locate(y, grid.dy(), grid.ny, iy, ty);
-      const auto bilinear = [&](const GridField& f) {
-        const double lower = (1.0 - tx) * f(iy, ix) + tx * f(iy, ix + 1);
-        const double upper = (1.0 - tx) * f(iy + 1, ix) + tx * f(iy + 1, ix + 1);
-        return (1.0 - ty) * lower + ty * upper;
-      };
-      double ux = bilinear(vx), uy = bilinear(vy);
-      // Squared comparison: std::hypot's overflow care costs ~20 ns a robot and speeds are far from
-      // overflow; the square root is taken only for the robots that are limited.
-      const double speed_squared = ux * ux + uy * uy;
-      if (speed_squared > max_speed_m_per_s * max_speed_m_per_s) {
-        // Same direction, capped magnitude: a departure from the paper (see docs/controller.md).
-        const double shrink = max_speed_m_per_s / std::sqrt(speed_squared);
-        ux *= shrink;
-        uy *= shrink;
-        ++limited;
+    // Blocks of robots in two passes: interpolate (gathers), then limit the whole block in a
+    // loop the compiler vectorises. Square root and division share one unit; one robot at a
+    // time, the limiter was 60% of this function where most of the swarm is limited.
+    constexpr int kBlock = 64;
+    alignas(64) double bx[kBlock], by[kBlock];
+    for (Eigen::Index block = begin; block < end; block += kBlock) {
+      const int count = static_cast<int>(std::min<Eigen::Index>(kBlock, end - block));
+      for (int k = 0; k < count; ++k) {
+        const Eigen::Index i = block + k;
+        const double x = pos[2 * i], y = pos[2 * i + 1];
+        if (!std::isfinite(x) || !std::isfinite(y))
+          throw InputError("sampleVelocityTargets: robot " + std::to_string(i) +
+                           " has a non-finite position");
+        int ix = 0, iy = 0;
+        double tx = 0.0, ty = 0.0;
+        locate(x, inv_dx, grid.nx, ix, tx);
+        locate(y, inv_dy, grid.ny, iy, ty);
+        const Eigen::Index corner = static_cast<Eigen::Index>(iy) * nx + ix;
+        const auto bilinear = [&](const double* f) {
+          const double lower = (1.0 - tx) * f[corner] + tx * f[corner + 1];
+          const double upper = (1.0 - tx) * f[corner + nx] + tx * f[corner + nx + 1];
+          return (1.0 - ty) * lower + ty * upper;
+        };
+        bx[k] = bilinear(fx);
+        by[k] = bilinear(fy);
       }
-      targets_out(i, 0) = ux;
-      targets_out(i, 1) = uy;
+      for (int k = count; k < kBlock; ++k) bx[k] = by[k] = 0.0;  // a full block always vectorises
+      // Same direction, capped magnitude: a departure from the paper (see docs/controller.md).
+      // Squared comparison (std::hypot's overflow care cost ~20 ns a robot). The candidate
+      // shrink is inf or NaN only for robots that are not limited, and then unused.
+      int over_count = 0;
+      for (int k = 0; k < kBlock; ++k) {
+        const double speed_squared = bx[k] * bx[k] + by[k] * by[k];
+        const bool over = speed_squared > max_squared;
+        const double shrink = over ? max_speed_m_per_s / std::sqrt(speed_squared) : 1.0;
+        bx[k] *= shrink;
+        by[k] *= shrink;
+        over_count += over ? 1 : 0;
+      }
+      limited += over_count;
+      for (int k = 0; k < count; ++k) {
+        out[2 * (block + k)] = bx[k];
+        out[2 * (block + k) + 1] = by[k];
+      }
     }
     limited_per_chunk[chunk] = limited;
   });
