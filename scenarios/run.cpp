@@ -1,6 +1,7 @@
 #include <swarm/scenario/run.hpp>
 
 #include <swarm/common/hash.hpp>
+#include <swarm/common/parallel.hpp>
 #include <swarm/render/render.hpp>
 #include <swarm/scenario/outputs.hpp>
 #include <swarm/scenario/suite.hpp>
@@ -127,6 +128,50 @@ ParsedCommandLine parseCommandLine(const ScenarioDefinition& definition, int arg
 
 namespace {
 
+struct RowNormStats {
+  double mean = 0.0, max = 0.0;
+};
+
+// Mean and largest Euclidean norm of the rows (speeds), without allocating: fixed chunks on the
+// pool (partial sums added in chunk order, so any thread count gives the same figure) and blocks
+// whose square roots vectorise. One robot at a time this was ~1 ms a period at 1M robots.
+RowNormStats rowNormStats(const PointArray& v) {
+  RowNormStats stats;
+  const Eigen::Index n = v.rows();
+  if (n == 0) return stats;
+  constexpr int kMaxChunks = 64;
+  const int chunks = chunkCount(n, 16384, kMaxChunks);
+  double sums[kMaxChunks] = {}, maxima[kMaxChunks] = {};
+  const double* const p = v.data();
+  defaultThreadPool().run(chunks, [&](int c) {
+    const Eigen::Index begin = n * c / chunks, end = n * (c + 1) / chunks;
+    constexpr int kBlock = 64;
+    alignas(64) double norms[kBlock];
+    double sum = 0.0, max = 0.0;
+    for (Eigen::Index block = begin; block < end; block += kBlock) {
+      const int count = static_cast<int>(std::min<Eigen::Index>(kBlock, end - block));
+      for (int k = 0; k < count; ++k) {
+        const double x = p[2 * (block + k)], y = p[2 * (block + k) + 1];
+        norms[k] = x * x + y * y;
+      }
+      for (int k = 0; k < count; ++k) norms[k] = std::sqrt(norms[k]);
+      for (int k = 0; k < count; ++k) {
+        sum += norms[k];
+        max = std::max(max, norms[k]);
+      }
+    }
+    sums[c] = sum;
+    maxima[c] = max;
+  });
+  double sum = 0.0;
+  for (int c = 0; c < chunks; ++c) {
+    sum += sums[c];
+    stats.max = std::max(stats.max, maxima[c]);
+  }
+  stats.mean = sum / static_cast<double>(n);
+  return stats;
+}
+
 // Everything a run writes, beside the loop.
 class RunRecorder {
  public:
@@ -210,11 +255,11 @@ class RunRecorder {
   void recordSample() {
     const SimulationState& s = simulation_.state();
     const Eigen::Index n = s.positions_m.rows();
-    const Eigen::VectorXd speed = s.velocities_m_per_s.rowwise().norm();
-    const Eigen::VectorXd target_speed = s.velocity_targets_m_per_s.rowwise().norm();
+    const RowNormStats speed = rowNormStats(s.velocities_m_per_s);
+    const RowNormStats target_speed = rowNormStats(s.velocity_targets_m_per_s);
     char row[512];
     int length = std::snprintf(row, sizeof row, "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.6f,%d,%.9g", s.time_s, s.l2_error,
-                               s.mass, speed.mean(), speed.maxCoeff(), target_speed.mean(),
+                               s.mass, speed.mean, speed.max, target_speed.mean,
                                static_cast<double>(s.limited_count) / static_cast<double>(n),
                                s.contacts.touching_pairs, s.contacts.max_penetration_m);
     if (with_stuck_) length += std::snprintf(row + length, sizeof row - static_cast<std::size_t>(length), ",%d", s.stuck_count);

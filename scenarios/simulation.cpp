@@ -1,5 +1,7 @@
 #include <swarm/scenario/simulation.hpp>
 
+#include <swarm/common/parallel.hpp>
+
 #include <swarm/engine/placement.hpp>
 
 #include <algorithm>
@@ -60,10 +62,20 @@ control::TargetOptions targetOptions(const ScenarioConfig& c) {
   return options;
 }
 
-// First row of a matrix holding a non-finite value, or -1.
+// First row of a matrix holding a non-finite value, or -1. x * 0 is 0 for finite x and NaN for
+// NaN or infinity, and Eigen's packet sum scans at memory speed: allFinite() is an element-wise
+// loop that cost ~3 ms a period at 1M robots.
+// Large arrays are scanned in fixed chunks on the pool.
 template <class Matrix>
 Eigen::Index firstNonFiniteRow(const Matrix& m) {
-  if (m.allFinite()) return -1;
+  constexpr int kMaxChunks = 64;
+  const int chunks = chunkCount(m.rows(), 65536, kMaxChunks);
+  char finite[kMaxChunks] = {};
+  defaultThreadPool().run(chunks, [&](int c) {
+    const Eigen::Index begin = m.rows() * c / chunks, end = m.rows() * (c + 1) / chunks;
+    finite[c] = std::isfinite((m.middleRows(begin, end - begin).array() * 0.0).sum()) ? 1 : 0;
+  });
+  if (std::all_of(finite, finite + chunks, [](char f) { return f != 0; })) return -1;
   for (Eigen::Index r = 0; r < m.rows(); ++r)
     if (!m.row(r).allFinite()) return r;
   return -1;
@@ -106,7 +118,9 @@ void Simulation::guard(Stage stage) {
       break;
     case Stage::Physics:
       if (auto r = firstNonFiniteRow(s.positions_m); r >= 0) fail("position", r, "robot");
-      if (auto r = firstNonFiniteRow(s.velocities_m_per_s); r >= 0) fail("velocity", r, "robot");
+      // Point robots move with their velocity targets, which the sampling guard has checked.
+      if (world_)
+        if (auto r = firstNonFiniteRow(s.velocities_m_per_s); r >= 0) fail("velocity", r, "robot");
       break;
   }
 }
@@ -360,9 +374,7 @@ void Simulation::stepPhysics() {
   SimulationState& s = state_;
   if (point_world_) {
     const auto start = Clock::now();
-    point_world_->step(s.velocity_targets_m_per_s, m.config.dt_s);
-    s.positions_m = point_world_->positions();
-    s.velocities_m_per_s = point_world_->velocities();
+    point_world_->step(s.velocity_targets_m_per_s, m.config.dt_s, s.positions_m, s.velocities_m_per_s);
     profile_.physics += secondsSince(start);
     guard(Stage::Physics);
     return;
