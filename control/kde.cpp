@@ -80,6 +80,19 @@ int fillReflectedWeights(double x_m, double dx_m, int n, double extent_m, double
   return len;
 }
 
+// window[ky * stride + kx] += wy[ky] * wx[kx]: one robot's separable kernel into its window
+// (scratch and output never alias). Cloned for AVX2 and dispatched at load time: the same
+// multiplies and adds in the same order (no FMA), so results are bitwise those of the SSE2 build.
+__attribute__((target_clones("avx2", "default")))
+void addOuterProduct(const double* __restrict__ wy, int nwy, const double* __restrict__ wx, int nwx,
+                     double* __restrict__ window, int stride) {
+  for (int ky = 0; ky < nwy; ++ky) {
+    double* __restrict__ row = window + static_cast<std::ptrdiff_t>(ky) * stride;
+    const double wyk = wy[ky];
+    for (int kx = 0; kx < nwx; ++kx) row[kx] += wyk * wx[kx];
+  }
+}
+
 void applyPositiveFloor(const Grid& grid, GridField& density) {
   const double floor = kFloorFractionOfUniform / (grid.width_m * grid.height_m);
   density = density.cwiseMax(floor);
@@ -127,11 +140,11 @@ namespace {
 
 // Truncated: robots per chunk and the most chunks (a function of N only: results do not depend on
 // the thread count). N <= 4096 is one chunk: bitwise the original serial loop.
-constexpr long long kTruncatedRobotsPerChunk = 4096;
+constexpr long long kTruncatedRobotsPerChunk = 512;
 constexpr int kTruncatedMaxChunks = 8;
 // Binned: robots per binning chunk, and the most chunks (each holds its own bin grid).
 constexpr long long kBinnedRobotsPerChunk = 32768;
-constexpr int kBinnedMaxChunks = 8;
+constexpr int kBinnedMaxChunks = 4;
 // Rows of the output per chunk in the convolution and reduction passes (independent rows).
 constexpr int kRowsPerChunk = 8;
 
@@ -322,13 +335,7 @@ void KernelDensityEstimator::estimateTruncated(const PointArray& positions_m,
                                            wx, x0);
       const int nwy = fillReflectedWeights(y, dy, grid_.ny, grid_.height_m, bandwidth_m_,
                                            reach_m, wy, y0);
-      // The outer product wy wx^T into the window; scratch and output never alias.
-      const double* __restrict__ wxr = wx;
-      for (int ky = 0; ky < nwy; ++ky) {
-        double* __restrict__ row = out + static_cast<Eigen::Index>(y0 + ky) * grid_.nx + x0;
-        const double wyk = wy[ky];
-        for (int kx = 0; kx < nwx; ++kx) row[kx] += wyk * wxr[kx];
-      }
+      addOuterProduct(wy, nwy, wx, nwx, out + static_cast<Eigen::Index>(y0) * grid_.nx + x0, grid_.nx);
     }
     chunk_counts_[static_cast<std::size_t>(c)] = here;
   };
@@ -408,20 +415,47 @@ void KernelDensityEstimator::estimateBinned(const PointArray& positions_m, GridF
       const double* wy = kernel_y_.data() + kernel_y_off_[static_cast<std::size_t>(iy)];
       const int lo = band_y_lo_[static_cast<std::size_t>(iy)];
       const int len = band_y_len_[static_cast<std::size_t>(iy)];
-      for (int k = 0; k < len; ++k) {
-        const double w = wy[k];
-        const double* __restrict__ src = bins_.data() + static_cast<std::size_t>(lo + k) * nbx_;
-        for (int j = 0; j < nbx_; ++j) t[j] += w * src[j];
-      }
+      for (int k = 0; k < len; ++k)  // t += wy[k] * (node row lo + k), the AVX2-cloned kernel
+        addOuterProduct(wy + k, 1, bins_.data() + static_cast<std::size_t>(lo + k) * nbx_, nbx_, t, 0);
       double* const out = density_out.data() + static_cast<Eigen::Index>(iy) * grid_.nx;
-      for (int ix = 0; ix < grid_.nx; ++ix) {
+      const auto dot = [&](int ix) {
         const double* wx = kernel_x_.data() + kernel_x_off_[static_cast<std::size_t>(ix)];
         const double* tt = t + band_x_lo_[static_cast<std::size_t>(ix)];
         const int lx = band_x_len_[static_cast<std::size_t>(ix)];
         double sum = 0.0;
         for (int k = 0; k < lx; ++k) sum += wx[k] * tt[k];
-        out[ix] = sum;
+        return sum;
+      };
+      // Four cells at a time: each sum keeps its own order (bitwise the one-at-a-time result),
+      // but four independent chains hide the add latency that bound this pass.
+      int ix = 0;
+      for (; ix + 4 <= grid_.nx; ix += 4) {
+        const int lx = band_x_len_[static_cast<std::size_t>(ix)];
+        bool same_len = true;
+        for (int q = 1; q < 4; ++q) same_len &= band_x_len_[static_cast<std::size_t>(ix + q)] == lx;
+        if (!same_len) {
+          for (int q = 0; q < 4; ++q) out[ix + q] = dot(ix + q);
+          continue;
+        }
+        const double* w[4];
+        const double* tt[4];
+        for (int q = 0; q < 4; ++q) {
+          w[q] = kernel_x_.data() + kernel_x_off_[static_cast<std::size_t>(ix + q)];
+          tt[q] = t + band_x_lo_[static_cast<std::size_t>(ix + q)];
+        }
+        double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+        for (int k = 0; k < lx; ++k) {
+          s0 += w[0][k] * tt[0][k];
+          s1 += w[1][k] * tt[1][k];
+          s2 += w[2][k] * tt[2][k];
+          s3 += w[3][k] * tt[3][k];
+        }
+        out[ix] = s0;
+        out[ix + 1] = s1;
+        out[ix + 2] = s2;
+        out[ix + 3] = s3;
       }
+      for (; ix < grid_.nx; ++ix) out[ix] = dot(ix);
     }
   });
 }
