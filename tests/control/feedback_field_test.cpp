@@ -204,5 +204,54 @@ TEST(FeedbackFieldTest, SamplingIsIdenticalForOneAndTwoThreads) {
   EXPECT_TRUE(one == two);
 }
 
+// The blocked, vectorised sampler against a one-robot-at-a-time reference written from the
+// definitions (bilinear weights between the four surrounding cell centres, clamped at the
+// outermost centres; speed capped with std::hypot). 1,000 robots: 15 full blocks and a partial.
+TEST(FeedbackFieldTest, SamplingMatchesAPerRobotReference) {
+  const Grid grid{20, 15, 2.0, 1.5};
+  GridField vx = grid.zeros(), vy = grid.zeros();
+  Rng rng(12);
+  for (Eigen::Index k = 0; k < vx.size(); ++k) {
+    vx.data()[k] = rng.uniform(-3, 3);
+    vy.data()[k] = rng.uniform(-3, 3);
+  }
+  const int n = 1000;
+  PointArray positions(n, 2);
+  for (int i = 0; i < n; ++i) positions.row(i) << rng.uniform(0, 2.0), rng.uniform(0, 1.5);
+  positions.row(0) << 0.0, 0.0;  // corners and edges: clamped to the outermost centres
+  positions.row(1) << 2.0, 1.5;
+  const double max_speed = 2.0;
+  PointArray targets(n, 2);
+  const int limited = sampleVelocityTargets(grid, vx, vy, positions, max_speed, targets);
+  int expected_limited = 0;
+  for (int i = 0; i < n; ++i) {
+    const auto axis = [](double v, double d, int cells, int& lo, double& t) {
+      const double u = std::min(std::max(v / d - 0.5, 0.0), cells - 1.0);
+      lo = std::min(static_cast<int>(std::floor(u)), cells - 2);
+      t = u - lo;
+    };
+    int ix = 0, iy = 0;
+    double tx = 0, ty = 0;
+    axis(positions(i, 0), grid.dx(), grid.nx, ix, tx);
+    axis(positions(i, 1), grid.dy(), grid.ny, iy, ty);
+    const auto at = [&](const GridField& f) {
+      return (1 - ty) * ((1 - tx) * f(iy, ix) + tx * f(iy, ix + 1)) +
+             ty * ((1 - tx) * f(iy + 1, ix) + tx * f(iy + 1, ix + 1));
+    };
+    double ux = at(vx), uy = at(vy);
+    const double speed = std::hypot(ux, uy);
+    if (speed > max_speed) {
+      ux *= max_speed / speed;
+      uy *= max_speed / speed;
+      ++expected_limited;
+    }
+    ASSERT_NEAR(targets(i, 0), ux, 1e-12) << "robot " << i;
+    ASSERT_NEAR(targets(i, 1), uy, 1e-12) << "robot " << i;
+  }
+  EXPECT_GT(expected_limited, 100);
+  EXPECT_LT(expected_limited, 900);
+  EXPECT_EQ(limited, expected_limited);
+}
+
 }  // namespace
 }  // namespace swarm::control
