@@ -50,6 +50,7 @@ struct World::Impl {
   void buildStatics();
   void buildRobots(const PointArray& initial_positions_m);
   void copyOut();
+  void updateContacts();
 
   WorldDescription description;
   double scale;  // Box2D units per metre
@@ -63,6 +64,7 @@ struct World::Impl {
   PointArray positions_m;
   PointArray velocities_m_per_s;
   ContactStats contacts;
+  bool contacts_stale = false;  // contact stats are gathered when asked, not after every step
   double box2d_step_s = 0.0;  // wall time inside b2World::Step, summed over every call
 };
 
@@ -162,7 +164,13 @@ void World::Impl::copyOut() {
     velocities_m_per_s(i, 0) = v.x * inv_scale;
     velocities_m_per_s(i, 1) = v.y * inv_scale;
   }
+  contacts_stale = true;
+}
 
+// A pass over every contact with its world manifold: once a control period, not once a substep
+// (it was ~3% of a period at N = 1,024 when done after every step).
+void World::Impl::updateContacts() {
+  const double inv_scale = 1.0 / scale;
   // Separations are negative when shapes overlap; for polygons they include the 0.01-unit skin.
   int touching = 0;
   float max_penetration = 0.0f;
@@ -176,6 +184,7 @@ void World::Impl::copyOut() {
   }
   contacts.touching_pairs = touching;
   contacts.max_penetration_m = max_penetration * inv_scale;
+  contacts_stale = false;
 }
 
 World::World(const WorldDescription& description, const PointArray& initial_positions_m,
@@ -233,7 +242,10 @@ void World::step(const PointArray& forces_N, double substep_s, int substeps) {
 
 const PointArray& World::positions() const { return impl_->positions_m; }
 const PointArray& World::velocities() const { return impl_->velocities_m_per_s; }
-const ContactStats& World::contacts() const { return impl_->contacts; }
+const ContactStats& World::contacts() const {
+  if (impl_->contacts_stale) impl_->updateContacts();  // a cache: the first call after a step fills it
+  return impl_->contacts;
+}
 double World::box2dStepSeconds() const { return impl_->box2d_step_s; }
 
 bool World::box2dInternalTimersDisabled() {

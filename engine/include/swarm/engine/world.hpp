@@ -30,8 +30,8 @@ class World {
   const WorldDescription& description() const;
 
   // Advances substeps physics steps of substep_s each. forces_N (N x 2) is held constant over
-  // them; actuator noise is drawn fresh every substep. Positions, velocities and contact stats
-  // are refreshed afterwards, in bulk.
+  // them; actuator noise is drawn fresh every substep. Positions and velocities are refreshed
+  // afterwards, in bulk; contact stats when contacts() is next called.
   void step(const PointArray& forces_N, double substep_s, int substeps);
 
   const PointArray& positions() const;    // m
