@@ -343,16 +343,23 @@ void KernelDensityEstimator::estimateTruncated(const PointArray& positions_m,
   pool.run(chunks, chunk);
   for (int c = 0; c < chunks; ++c) counted += chunk_counts_[static_cast<std::size_t>(c)];
   if (chunks > 1) {
-    // Fixed-order reduction: every cell sums chunk 0, 1, 2, ... whatever thread runs it.
+    // Fixed-order reduction: every cell sums chunk 0, 1, 2, ... whatever thread runs it. Small
+    // grids stay on this thread: waking the pool again costs more than the adds.
     const int row_chunks = (grid_.ny + kRowsPerChunk - 1) / kRowsPerChunk;
-    pool.run(row_chunks, [&](int rc) {
+    const bool small = static_cast<long long>(cells) * (chunks - 1) < 65536;
+    const auto reduce_rows = [&](int rc) {
       const int r0 = rc * kRowsPerChunk, r1 = std::min(grid_.ny, r0 + kRowsPerChunk);
       double* const out = density_out.data();
       for (int c = 1; c < chunks; ++c) {
         const double* src = partial_grids_.data() + static_cast<std::size_t>(c - 1) * cells;
         for (int k = r0 * grid_.nx; k < r1 * grid_.nx; ++k) out[k] += src[k];
       }
-    });
+    };
+    if (small) {
+      for (int rc = 0; rc < row_chunks; ++rc) reduce_rows(rc);
+    } else {
+      pool.run(row_chunks, reduce_rows);
+    }
   }
 }
 
