@@ -322,10 +322,17 @@ TEST(WorldFreeze, FrozenRobotIgnoresForceAndNoiseAndBlocksOthers) {
   forces(0, 1) = 1.0;    // ignored
   forces(1, 0) = 0.005;  // drives robot 1 into robot 0
   const Vec2 frozen_at = world.positions().row(0).transpose();
-  for (int k = 0; k < 500; ++k) world.step(forces, 0.001, 2);
+  // Robot 1 is pushed into robot 0 while diffusing (6 cm in 1 s, so it may also slide round it):
+  // it must touch robot 0 and never pass through it.
+  double closest = 1.0;
+  for (int k = 0; k < 500; ++k) {
+    world.step(forces, 0.001, 2);
+    closest = std::min(closest, (world.positions().row(1) - world.positions().row(0)).norm());
+  }
   EXPECT_EQ(Vec2(world.positions().row(0).transpose()), frozen_at);
   EXPECT_EQ(world.velocities().row(0).squaredNorm(), 0.0);
-  EXPECT_LT(world.positions()(1, 0), 0.5 - 2 * 0.005 * 0.95);  // stopped by the frozen robot
+  EXPECT_GT(closest, 2 * 0.005 * 0.95);  // blocked: at most 5% overlap
+  EXPECT_LT(closest, 2 * 0.005 * 1.05);  // and it did reach the frozen robot
   EXPECT_THROW(world.freezeRobot(2), InputError);
 }
 
