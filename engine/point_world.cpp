@@ -64,37 +64,32 @@ PointWorld::PointWorld(const Arena& arena, const PointArray& initial_positions_m
 }
 
 void PointWorld::step(const PointArray& velocities_m_per_s, double dt_s) {
-  step(velocities_m_per_s, dt_s, positions_, velocities_);
+  step(velocities_m_per_s, dt_s, positions_);
+  velocities_ = velocities_m_per_s;  // same shape: Eigen copies without reallocating
+  for (Eigen::Index i = 0; i < robotCount(); ++i)
+    if (isFrozen(static_cast<int>(i))) velocities_.row(i).setZero();
 }
 
-void PointWorld::step(const PointArray& velocities_m_per_s, double dt_s, PointArray& positions_m,
-                      PointArray& velocities_out_m_per_s) {
+void PointWorld::step(const PointArray& velocities_m_per_s, double dt_s, PointArray& positions_m) {
   const Eigen::Index n = robotCount();
   if (velocities_m_per_s.rows() != n)
     throw InputError("PointWorld::step velocities: " + std::to_string(velocities_m_per_s.rows()) +
                      " rows, need " + std::to_string(n));
-  if (positions_m.rows() != n || velocities_out_m_per_s.rows() != n)
-    throw InputError("PointWorld::step state: " + std::to_string(positions_m.rows()) + " and " +
-                     std::to_string(velocities_out_m_per_s.rows()) + " rows, need " +
-                     std::to_string(n));
+  if (positions_m.rows() != n)
+    throw InputError("PointWorld::step positions: " + std::to_string(positions_m.rows()) +
+                     " rows, need " + std::to_string(n));
   if (!std::isfinite(dt_s) || dt_s <= 0.0)
     throw InputError("PointWorld::step dt_s = " + formatNumber(dt_s) +
                      " s: must be finite and > 0");
   const double noise_m = std::sqrt(2.0 * sigma_m2_per_s_ * dt_s);
   if (!streams_.empty()) {
-    stepParallel(velocities_m_per_s, dt_s, noise_m, positions_m, velocities_out_m_per_s);
+    stepParallel(velocities_m_per_s, dt_s, noise_m, positions_m);
     return;
   }
   for (Eigen::Index i = 0; i < n; ++i) {
-    if (!frozen_.empty() && frozen_[static_cast<std::size_t>(i)] != 0) {
-      velocities_out_m_per_s.row(i).setZero();
-      continue;
-    }
-    const double vx = velocities_m_per_s(i, 0), vy = velocities_m_per_s(i, 1);
-    velocities_out_m_per_s(i, 0) = vx;
-    velocities_out_m_per_s(i, 1) = vy;
-    const double x = positions_m(i, 0) + vx * dt_s + noise_m * rng_.normal();
-    const double y = positions_m(i, 1) + vy * dt_s + noise_m * rng_.normal();
+    if (!frozen_.empty() && frozen_[static_cast<std::size_t>(i)] != 0) continue;
+    const double x = positions_m(i, 0) + velocities_m_per_s(i, 0) * dt_s + noise_m * rng_.normal();
+    const double y = positions_m(i, 1) + velocities_m_per_s(i, 1) * dt_s + noise_m * rng_.normal();
     positions_m(i, 0) = reflectInto(x, arena_.width_m);
     positions_m(i, 1) = reflectInto(y, arena_.height_m);
   }
@@ -104,7 +99,7 @@ void PointWorld::step(const PointArray& velocities_m_per_s, double dt_s, PointAr
 // (Rng::streamSeed(noise_seed, chunk), ziggurat normals), run on the default pool. The chunking
 // and streams depend on N and the seed only, so any thread count gives the same positions.
 void PointWorld::stepParallel(const PointArray& v, double dt_s, double noise_m,
-                              PointArray& positions_m, PointArray& velocities_out_m_per_s) {
+                              PointArray& positions_m) {
   const Eigen::Index n = robotCount();
   const int chunks = static_cast<int>(streams_.size());
   defaultThreadPool().run(chunks, [&](int c) {
@@ -115,19 +110,11 @@ void PointWorld::stepParallel(const PointArray& v, double dt_s, double noise_m,
     const Eigen::Index end = std::min<Eigen::Index>(n, begin + kParallelRobotsPerChunk);
     const double w = arena_.width_m, h = arena_.height_m;
     double* const pos = positions_m.data();
-    double* const vel = velocities_out_m_per_s.data();
     const double* const cmd = v.data();
     for (Eigen::Index i = begin; i < end; ++i) {
-      if (!frozen_.empty() && frozen_[static_cast<std::size_t>(i)] != 0) {
-        vel[2 * i] = 0.0;
-        vel[2 * i + 1] = 0.0;
-        continue;
-      }
-      const double vx = cmd[2 * i], vy = cmd[2 * i + 1];
-      vel[2 * i] = vx;
-      vel[2 * i + 1] = vy;
-      const double x = pos[2 * i] + vx * dt_s + noise_m * rng.normalFast();
-      const double y = pos[2 * i + 1] + vy * dt_s + noise_m * rng.normalFast();
+      if (!frozen_.empty() && frozen_[static_cast<std::size_t>(i)] != 0) continue;
+      const double x = pos[2 * i] + cmd[2 * i] * dt_s + noise_m * rng.normalFast();
+      const double y = pos[2 * i + 1] + cmd[2 * i + 1] * dt_s + noise_m * rng.normalFast();
       pos[2 * i] = reflectInto(x, w);
       pos[2 * i + 1] = reflectInto(y, h);
     }

@@ -374,7 +374,11 @@ void Simulation::stepPhysics() {
   SimulationState& s = state_;
   if (point_world_) {
     const auto start = Clock::now();
-    point_world_->step(s.velocity_targets_m_per_s, m.config.dt_s, s.positions_m, s.velocities_m_per_s);
+    point_world_->step(s.velocity_targets_m_per_s, m.config.dt_s, s.positions_m);
+    // Point robots moved with their targets (failed robots' targets are zero), so the targets
+    // become this period's velocities by a swap, not a 16 MB copy at 1M robots; updateControl
+    // rewrites every target before anything reads them.
+    s.velocities_m_per_s.swap(s.velocity_targets_m_per_s);
     profile_.physics += secondsSince(start);
     guard(Stage::Physics);
     return;

@@ -263,7 +263,8 @@ void BM_LoopIdeal(benchmark::State& state) {
   PointArray positions = world.positions(), velocities = world.velocities();
   PointArray targets = PointArray::Zero(s.n, 2);
   const auto period = [&] {
-    world.step(targets, s.dt_s, positions, velocities);  // in place, as Simulation does
+    world.step(targets, s.dt_s, positions);  // in place, as Simulation does
+    velocities.swap(targets);
     kde.estimate(positions, c.p_hat);
     benchmark::DoNotOptimize(control::l2Distance(c.grid, c.p_hat, c.p_star));
     benchmark::DoNotOptimize(control::integrate(c.grid, c.p_hat));

@@ -78,12 +78,11 @@ class PointWorld {
   void step(const PointArray& velocities_m_per_s, double dt_s);
   const PointArray& positions() const { return positions_; }
 
-  // The same step on state the caller owns (N x 2 each; a simulation's state arrays), so a large
-  // swarm is advanced in place instead of copied out (two 16 MB copies a period at 1M robots).
-  // positions_m is advanced; velocities_out_m_per_s receives the velocity each robot moved with.
+  // The same step on positions the caller owns (N x 2; a simulation's state), advanced in place
+  // instead of copied out (16 MB a period at 1M robots). Point robots move with the commanded
+  // velocity (frozen robots: not at all), so the caller needs no velocity output.
   // Shares the noise streams and frozen flags with step(v, dt): use one form per PointWorld.
-  void step(const PointArray& velocities_m_per_s, double dt_s, PointArray& positions_m,
-            PointArray& velocities_out_m_per_s);
+  void step(const PointArray& velocities_m_per_s, double dt_s, PointArray& positions_m);
   // The commanded velocity of the last step (point robots have no inertia).
   const PointArray& velocities() const { return velocities_; }
 
@@ -93,7 +92,7 @@ class PointWorld {
 
  private:
   void stepParallel(const PointArray& velocities_m_per_s, double dt_s, double noise_m,
-                    PointArray& positions_m, PointArray& velocities_out_m_per_s);
+                    PointArray& positions_m);
 
   Arena arena_;
   double sigma_m2_per_s_;
