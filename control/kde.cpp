@@ -139,7 +139,7 @@ void estimateDensityExact(const Grid& grid, double bandwidth_m, const PointArray
 namespace {
 
 // Truncated: robots per chunk and the most chunks (a function of N only: results do not depend on
-// the thread count). N <= 4096 is one chunk: bitwise the original serial loop.
+// the thread count). N <= 512 is one chunk: bitwise the original serial loop.
 constexpr long long kTruncatedRobotsPerChunk = 512;
 constexpr int kTruncatedMaxChunks = 8;
 // Binned: robots per binning chunk, and the most chunks (each holds its own bin grid).

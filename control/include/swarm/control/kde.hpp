@@ -38,7 +38,7 @@ struct KdeOptions {
   int bin_refinement = 4;  // bin nodes per cell per axis, >= 1
   // Threads come from swarm::defaultThreadPool() (SWARM_THREADS). The work is cut into chunks
   // fixed by N alone and reduced in chunk order: the result is identical for any thread count.
-  // For N <= 4096 (truncated) there is a single chunk, so the result is bitwise that of the
+  // For N <= 512 (truncated) there is a single chunk, so the result is bitwise that of the
   // original serial loop.
 };
 
