@@ -183,17 +183,29 @@ TEST(FeedbackFieldTest, RejectsMismatchedFields) {
   EXPECT_THROW(sampleVelocityTargets(g, g.zeros(), g.zeros(), p, 1.0, v), InputError);
 }
 
+// A field with components uniform in [-amplitude, amplitude] m/s, and uniform robot positions.
+void fillRandomField(const Grid& g, double amplitude, Rng& rng, GridField& vx, GridField& vy) {
+  vx = g.zeros();
+  vy = g.zeros();
+  for (Eigen::Index k = 0; k < vx.size(); ++k) {
+    vx.data()[k] = rng.uniform(-amplitude, amplitude);
+    vy.data()[k] = rng.uniform(-amplitude, amplitude);
+  }
+}
+
+PointArray randomPositions(const Grid& g, int n, Rng& rng) {
+  PointArray p(n, 2);
+  for (int i = 0; i < n; ++i) p.row(i) << rng.uniform(0, g.width_m), rng.uniform(0, g.height_m);
+  return p;
+}
+
 TEST(FeedbackFieldTest, SamplingIsIdenticalForOneAndTwoThreads) {
   // 50,000 robots span several fixed chunks, so two threads really split the work.
   const Grid grid{32, 24, 1.0, 0.75};
-  GridField vx = grid.zeros(), vy = grid.zeros();
+  GridField vx, vy;
   Rng rng(11);
-  for (Eigen::Index k = 0; k < vx.size(); ++k) {
-    vx.data()[k] = rng.uniform(-2, 2);
-    vy.data()[k] = rng.uniform(-2, 2);
-  }
-  PointArray positions(50000, 2);
-  for (Eigen::Index i = 0; i < positions.rows(); ++i) positions.row(i) << rng.uniform(0, 1), rng.uniform(0, 0.75);
+  fillRandomField(grid, 2.0, rng, vx, vy);
+  const PointArray positions = randomPositions(grid, 50000, rng);
   PointArray one(50000, 2), two(50000, 2);
   setDefaultThreadCount(1);
   const int limited_one = sampleVelocityTargets(grid, vx, vy, positions, 1.0, one);
@@ -209,15 +221,11 @@ TEST(FeedbackFieldTest, SamplingIsIdenticalForOneAndTwoThreads) {
 // outermost centres; speed capped with std::hypot). 1,000 robots: 15 full blocks and a partial.
 TEST(FeedbackFieldTest, SamplingMatchesAPerRobotReference) {
   const Grid grid{20, 15, 2.0, 1.5};
-  GridField vx = grid.zeros(), vy = grid.zeros();
+  GridField vx, vy;
   Rng rng(12);
-  for (Eigen::Index k = 0; k < vx.size(); ++k) {
-    vx.data()[k] = rng.uniform(-3, 3);
-    vy.data()[k] = rng.uniform(-3, 3);
-  }
+  fillRandomField(grid, 3.0, rng, vx, vy);
   const int n = 1000;
-  PointArray positions(n, 2);
-  for (int i = 0; i < n; ++i) positions.row(i) << rng.uniform(0, 2.0), rng.uniform(0, 1.5);
+  PointArray positions = randomPositions(grid, n, rng);
   positions.row(0) << 0.0, 0.0;  // corners and edges: clamped to the outermost centres
   positions.row(1) << 2.0, 1.5;
   const double max_speed = 2.0;
