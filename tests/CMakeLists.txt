@@ -9,6 +9,7 @@ function(swarm_add_test_suite name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${name}")
 endfunction()
 
+add_subdirectory(common)
 add_subdirectory(control)
 add_subdirectory(engine)
 add_subdirectory(render)

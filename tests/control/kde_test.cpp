@@ -445,53 +445,5 @@ TEST(KdeThreads, IdenticalResultsForOneTwoAndThreeThreads) {
   }
 }
 
-TEST(RngNormalFast, IsStandardNormalAndLeavesTheOtherMethodsAlone) {
-  Rng a(42), b(42);
-  for (int i = 0; i < 5; ++i) EXPECT_EQ(a.normal(), b.normal());  // polar stream unchanged
-  Rng rng(7);
-  const int n = 2000000;
-  double s1 = 0, s2 = 0, s4 = 0;
-  int beyond_r = 0, beyond_2 = 0;
-  for (int i = 0; i < n; ++i) {
-    const double x = rng.normalFast();
-    ASSERT_TRUE(std::isfinite(x));
-    s1 += x;
-    s2 += x * x;
-    s4 += x * x * x * x;
-    beyond_r += std::abs(x) > 3.442619855899;
-    beyond_2 += std::abs(x) > 2.0;
-  }
-  EXPECT_NEAR(s1 / n, 0.0, 0.004);
-  EXPECT_NEAR(s2 / n, 1.0, 0.005);
-  EXPECT_NEAR(s4 / n, 3.0, 0.03);
-  EXPECT_NEAR(beyond_2 / double(n), 0.0455003, 0.0008);   // 2 (1 - Phi(2))
-  EXPECT_NEAR(beyond_r / double(n), 5.76e-4, 0.0001);     // 2 (1 - Phi(3.4426)): the tail path
-  EXPECT_NE(Rng::streamSeed(1, 0), Rng::streamSeed(1, 1));
-  EXPECT_NE(Rng::streamSeed(1, 0), Rng::streamSeed(2, 0));
-}
-
-TEST(ThreadPoolTest, RunsEveryChunkOnceAndRethrowsTheLowestThrowingChunk) {
-  for (const int threads : {1, 2, 4}) {
-    ThreadPool pool(threads);
-    std::vector<int> hits(1000, 0);
-    for (int rep = 0; rep < 20; ++rep) pool.run(1000, [&](int c) { ++hits[static_cast<std::size_t>(c)]; });
-    for (const int h : hits) EXPECT_EQ(h, 20);
-    for (int rep = 0; rep < 10; ++rep) {
-      try {
-        pool.run(64, [](int c) {
-          if (c % 10 == 7) throw std::runtime_error(std::to_string(c));
-        });
-        ADD_FAILURE() << "no exception";
-      } catch (const std::runtime_error& e) {
-        EXPECT_STREQ(e.what(), "7");
-      }
-    }
-    pool.run(0, [](int) { ADD_FAILURE(); });
-  }
-  EXPECT_EQ(chunkCount(4096, 4096, 8), 1);
-  EXPECT_EQ(chunkCount(4097, 4096, 8), 2);
-  EXPECT_EQ(chunkCount(1 << 30, 4096, 8), 8);
-}
-
 }  // namespace
 }  // namespace swarm::control
