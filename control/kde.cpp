@@ -72,10 +72,17 @@ int fillReflectedWeights(double x_m, double dx_m, int n, double extent_m, double
   const int len = hi - lo + 1;
   std::fill(w, w + len, 0.0);
   addGaussianRun(x_m, dx_m, h_m, lo, hi, first, w);
-  for (const double image_m : {-x_m, 2.0 * extent_m - x_m}) {
+  // A mirror image reaches into the arena only when the sample is within reach of that wall (most
+  // samples are not: skipping them saves the window arithmetic, and the runs would be empty).
+  if (x_m < reach_m) {
     int ilo = 0, ihi = -1;
-    cellsWithin(image_m, ilo, ihi);
-    addGaussianRun(image_m, dx_m, h_m, std::max(ilo, lo), std::min(ihi, hi), first, w);
+    cellsWithin(-x_m, ilo, ihi);
+    addGaussianRun(-x_m, dx_m, h_m, std::max(ilo, lo), std::min(ihi, hi), first, w);
+  }
+  if (x_m > extent_m - reach_m) {
+    int ilo = 0, ihi = -1;
+    cellsWithin(2.0 * extent_m - x_m, ilo, ihi);
+    addGaussianRun(2.0 * extent_m - x_m, dx_m, h_m, std::max(ilo, lo), std::min(ihi, hi), first, w);
   }
   return len;
 }
