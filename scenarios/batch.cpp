@@ -182,9 +182,6 @@ class JsonReader {
   std::size_t i_ = 0;
 };
 
-std::atomic<int> g_stop{0};
-extern "C" void onStopSignal(int signal_number) { g_stop.store(signal_number); }
-
 std::string formatDuration(double seconds) {
   char buf[32];
   if (!std::isfinite(seconds) || seconds < 0) return "?";
@@ -594,15 +591,6 @@ std::pair<double, double> meanStd(const std::vector<double>& values) {
 }
 
 // --- the job pool ----------------------------------------------------------------------------
-
-const std::atomic<int>* installStopHandlers() {
-  struct sigaction action {};
-  action.sa_handler = onStopSignal;
-  sigemptyset(&action.sa_mask);
-  sigaction(SIGINT, &action, nullptr);
-  sigaction(SIGTERM, &action, nullptr);
-  return &g_stop;
-}
 
 PoolResult runPool(const std::string& executable, const std::vector<RunSpec>& runs, const std::string& runs_dir,
                    const PoolOptions& options, const std::atomic<int>* stop) {

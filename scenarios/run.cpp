@@ -518,6 +518,16 @@ std::atomic<int> g_stop_signal{0};
 extern "C" void handleStopSignal(int signal_number) { g_stop_signal.store(signal_number); }
 }  // namespace
 
+const std::atomic<int>* installStopSignalHandlers(bool restart_interrupted_calls) {
+  struct sigaction action {};
+  action.sa_handler = handleStopSignal;
+  sigemptyset(&action.sa_mask);
+  action.sa_flags = restart_interrupted_calls ? SA_RESTART : 0;
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+  return &g_stop_signal;
+}
+
 int runScenarioMain(const ScenarioDefinition& definition, int argc, char** argv) {
   try {
     const ParsedCommandLine parsed = parseCommandLine(definition, argc, argv);
@@ -525,9 +535,7 @@ int runScenarioMain(const ScenarioDefinition& definition, int argc, char** argv)
       std::fputs(parsed.printed.c_str(), stdout);
       return parsed.exit_code;
     }
-    std::signal(SIGINT, handleStopSignal);
-    std::signal(SIGTERM, handleStopSignal);
-    const RunResult result = runScenario(definition, parsed.config, &g_stop_signal);
+    const RunResult result = runScenario(definition, parsed.config, installStopSignalHandlers(true));
     if (result.interrupted) return result.signal_number == SIGTERM ? kExitSigterm : kExitSigint;
     return kExitOk;
   } catch (const InputError& error) {

@@ -15,8 +15,6 @@ namespace {
 
 using namespace swarm::scenario;
 
-std::atomic<int> g_stop_signal{0};
-extern "C" void handleCrowdingStopSignal(int signal_number) { g_stop_signal.store(signal_number); }
 
 std::string readFile(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -37,8 +35,7 @@ int run(const ScenarioDefinition& definition, int argc, char** argv) {
     std::fputs(parsed.printed.c_str(), stdout);
     return parsed.exit_code;
   }
-  std::signal(SIGINT, handleCrowdingStopSignal);
-  std::signal(SIGTERM, handleCrowdingStopSignal);
+  const std::atomic<int>* stop_signal = installStopSignalHandlers(true);
   const std::string dir = parsed.config.outputDirectory();
   makeWritableDirectory(dir);
   std::string csv = "run,feasible_target,l2_error_initial,l2_error_final_vs_uncapped_target,"
@@ -49,7 +46,7 @@ int run(const ScenarioDefinition& definition, int argc, char** argv) {
     ScenarioConfig config = parsed.config;
     config.feasible_target = capped;
     config.out_dir = dir + (capped ? "/capped" : "/uncapped");
-    const RunResult result = runScenario(definition, config, &g_stop_signal);
+    const RunResult result = runScenario(definition, config, stop_signal);
     if (result.interrupted) return result.signal_number == SIGTERM ? kExitSigterm : kExitSigint;
     const std::string summary = readFile(config.out_dir + "/summary.json");
     const std::string name = capped ? "capped" : "uncapped";

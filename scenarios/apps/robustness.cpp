@@ -204,7 +204,7 @@ int robustnessMain(int argc, char** argv) {
   b::PoolOptions pool;
   pool.jobs = opt.jobs;
   pool.progress_prefix = "robustness";
-  const b::PoolResult result = b::runPool(exe, runs, runs_dir, pool, b::installStopHandlers());
+  const b::PoolResult result = b::runPool(exe, runs, runs_dir, pool, swarm::scenario::installStopSignalHandlers(false));
   for (const auto& [name, log] : result.failures)
     std::fprintf(stderr, "robustness: run %s failed; see %s\n", name.c_str(), log.c_str());
 

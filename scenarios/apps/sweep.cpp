@@ -131,7 +131,7 @@ int sweepMain(int argc, char** argv, int rank, int ranks) {
   pool.jobs = opt.jobs > 0 ? opt.jobs : std::max(1, cores / ranks);
   pool.progress = rank == 0;
   pool.progress_prefix = ranks > 1 ? "sweep[rank 0]" : "sweep";
-  const auto* stop = b::installStopHandlers();
+  const auto* stop = swarm::scenario::installStopSignalHandlers(false);
   b::PoolResult result = b::runPool(exe, mine, runs_dir, pool, stop);
 
   int counts[6] = {result.total, result.skipped, result.succeeded, result.failed, result.not_started, result.stop_signal};

@@ -126,9 +126,6 @@ struct PoolResult {
 PoolResult runPool(const std::string& executable, const std::vector<RunSpec>& runs, const std::string& runs_dir,
                    const PoolOptions& options, const std::atomic<int>* stop);
 
-// Installs SIGINT / SIGTERM handlers that set the returned flag (the signal number).
-const std::atomic<int>* installStopHandlers();
-
 // One-line outcome, printed always: "sweep: 4 runs: 2 run, 2 already done, 0 failed (12.3 s)".
 std::string finalLine(const std::string& prefix, const PoolResult& result, double seconds);
 

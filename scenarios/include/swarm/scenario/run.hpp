@@ -50,6 +50,13 @@ struct RunResult {
 RunResult runScenario(const ScenarioDefinition& definition, const ScenarioConfig& config,
                       const std::atomic<int>* stop_signal);
 
+// Installs SIGINT and SIGTERM handlers that store the signal's number in the returned flag (one
+// flag per process, 0 until a signal arrives), so a loop can stop at a safe point and flush.
+// restart_interrupted_calls: blocking calls resume after the handler (SA_RESTART: a scenario's
+// file and pipe writes carry on), or fail with EINTR (the batch pool's wait for its children
+// returns, so it can forward the signal).
+const std::atomic<int>* installStopSignalHandlers(bool restart_interrupted_calls);
+
 // main() of a scenario executable: parses, runs, reports errors, returns the exit code.
 int runScenarioMain(const ScenarioDefinition& definition, int argc, char** argv);
 
