@@ -4,6 +4,8 @@ add_library(swarm_engine
   placement.cpp
   world.cpp
   point_world.cpp
+  box2d_common.cpp
+  diff_drive_world.cpp
 )
 target_include_directories(swarm_engine PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}> PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -26,6 +26,7 @@ constexpr Rgb kPlotBackground{255, 255, 255};
 constexpr Rgb kObstacle{150, 150, 150};
 constexpr Rgb kLink{205, 215, 230};  // communication links
 constexpr Rgb kChosen{220, 40, 40};  // the robot of the local-estimate panel
+constexpr Rgb kHeading{20, 20, 20};  // heading ticks
 constexpr Rgb kArrow{25, 35, 110};
 constexpr Rgb kBanner{242, 242, 242};
 
@@ -212,14 +213,25 @@ class SceneBuilder {
     double vmax = 0;
     if (by_speed) vmax = snap_.velocity_targets_m_per_s.rowwise().norm().maxCoeff();
     const double default_radius = 0.005;
+    const bool with_headings = snap_.headings_rad.size() == n;
     for (Eigen::Index i = 0; i < n; ++i) {
       const double r_m = i < snap_.radii_m.size() ? snap_.radii_m[i] : default_radius;
       Rgb color = paletteColor(static_cast<std::size_t>(i));
       if (layout_.coloring == Layout::RobotColoring::Speed)
         color = speedColor(by_speed && vmax > 0 ? snap_.velocity_targets_m_per_s.row(i).norm() / vmax : 0.0);
       // To scale, but never thinner than ~1.5 px so every robot stays visible.
-      scene_.discs.push_back({map.x(snap_.positions_m(i, 0)), map.y(snap_.positions_m(i, 1)),
-                              std::max(0.75f, static_cast<float>(r_m * map.scale)), color});
+      const float r_px = std::max(0.75f, static_cast<float>(r_m * map.scale));
+      scene_.discs.push_back({map.x(snap_.positions_m(i, 0)), map.y(snap_.positions_m(i, 1)), r_px, color});
+      if (with_headings) {
+        // Heading: a dark tick from the rim outward (lines are drawn under discs) and a dark nose dot
+        // on the front half, so a 2-3 px robot still shows which way it faces.
+        const double c = std::cos(snap_.headings_rad[i]), sn = std::sin(snap_.headings_rad[i]);
+        const double x = snap_.positions_m(i, 0), y = snap_.positions_m(i, 1);
+        const double tick_m = std::max(r_m * 2.0, 2.2 / map.scale);
+        line(map.x(x), map.y(y), map.x(x + c * tick_m), map.y(y + sn * tick_m), std::max(1.0f, g.line_px), kHeading);
+        const double nose_m = 0.55 * r_px / map.scale;
+        scene_.discs.push_back({map.x(x + c * nose_m), map.y(y + sn * nose_m), std::max(0.6f, 0.42f * r_px), kHeading});
+      }
     }
     if (snap_.local_robot >= 0 && snap_.local_robot < n) {  // the robot whose estimate the local panel shows
       const double r_m = snap_.local_robot < snap_.radii_m.size() ? snap_.radii_m[snap_.local_robot] : default_radius;

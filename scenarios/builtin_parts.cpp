@@ -5,6 +5,8 @@ namespace swarm::scenario {
 
 void registerBox2dPlant(PartRegistry& registry);
 void registerPointPlant(PartRegistry& registry);
+void registerDiffDrivePlant(PartRegistry& registry);
+void registerDoubleIntegratorPlant(PartRegistry& registry);
 void registerKdeEstimator(PartRegistry& registry);
 void registerDistributedEstimators(PartRegistry& registry);
 void registerLocalFeedbackController(PartRegistry& registry);
@@ -18,6 +20,8 @@ void registerStuckCounter(PartRegistry& registry);
 void registerBuiltinParts(PartRegistry& registry) {
   registerBox2dPlant(registry);
   registerPointPlant(registry);
+  registerDiffDrivePlant(registry);
+  registerDoubleIntegratorPlant(registry);
   registerKdeEstimator(registry);
   registerDistributedEstimators(registry);  // consensus, local-kde
   registerFeedbackController(registry);

@@ -92,7 +92,9 @@ RunRecorder::RunRecorder(const ScenarioConfig& config, const Simulation& simulat
   metrics_.write(header + "\n");
   if (config.trajectory) {
     trajectory_ = CheckedFile(dir + "/trajectory.csv");
-    trajectory_.write("t,id,x,y,vx,vy\n");
+    // theta (rad, counter-clockwise from +x) only where the plant has headings.
+    trajectory_headings_ = simulation.plant().traits().headings;
+    trajectory_.write(trajectory_headings_ ? "t,id,x,y,vx,vy,theta\n" : "t,id,x,y,vx,vy\n");
   }
   if (config.fields) {
     makeWritableDirectory(dir + "/fields");
@@ -179,8 +181,13 @@ void RunRecorder::recordSample() {
     std::string block;
     block.reserve(static_cast<std::size_t>(n) * 64);
     for (Eigen::Index i = 0; i < n; ++i) {
-      std::snprintf(row, sizeof row, "%.4f,%ld,%.7g,%.7g,%.6g,%.6g\n", s.time_s, static_cast<long>(i),
-                    s.positions_m(i, 0), s.positions_m(i, 1), s.velocities_m_per_s(i, 0), s.velocities_m_per_s(i, 1));
+      const int written =
+          std::snprintf(row, sizeof row, "%.4f,%ld,%.7g,%.7g,%.6g,%.6g", s.time_s, static_cast<long>(i), s.positions_m(i, 0),
+                        s.positions_m(i, 1), s.velocities_m_per_s(i, 0), s.velocities_m_per_s(i, 1));
+      if (trajectory_headings_)
+        std::snprintf(row + written, sizeof row - static_cast<std::size_t>(written), ",%.6g\n", s.headings_rad(i));
+      else
+        std::snprintf(row + written, sizeof row - static_cast<std::size_t>(written), "\n");
       block += row;
     }
     trajectory_.write(block);
@@ -225,6 +232,7 @@ render::Snapshot RunRecorder::snapshot(const Simulation& simulation) {
   snapshot.arena_width_m = m.world.arena.width_m;
   snapshot.arena_height_m = m.world.arena.height_m;
   snapshot.positions_m = s.positions_m;
+  snapshot.headings_rad = s.headings_rad;
   snapshot.radii_m = m.radius_m;
   snapshot.velocity_targets_m_per_s = s.velocity_targets_m_per_s;
   snapshot.p_hat = s.p_hat;

@@ -139,6 +139,14 @@ PointArray samplePointsFromGrid(const control::Grid& grid, const GridField& dens
   return points;
 }
 
+engine::PlacementDensity gridPlacementDensity(const control::Grid& grid, const GridField& density) {
+  return [&grid, &density](const Vec2& q) {
+    const int ix = std::clamp(static_cast<int>(q.x() / grid.dx()), 0, grid.nx - 1);
+    const int iy = std::clamp(static_cast<int>(q.y() / grid.dy()), 0, grid.ny - 1);
+    return density(iy, ix);
+  };
+}
+
 Simulation::Simulation(const ScenarioConfig& config, std::vector<engine::Obstacle> obstacles) {
   SimulationParts parts = buildSimulationParts(config, std::move(obstacles));
   model_ = std::move(parts.model);

@@ -27,14 +27,8 @@ class Box2dPlant final : public Plant {
     description.solver = engine::SolverSettings{c.velocity_iterations, c.position_iterations};
     engine::validateDescription(description);
 
-    const control::Grid& grid = m.grid;
-    const GridField& density = context.initial_density;
-    const engine::PlacementDensity placement = [&grid, &density](const Vec2& q) {
-      const int ix = std::clamp(static_cast<int>(q.x() / grid.dx()), 0, grid.nx - 1);
-      const int iy = std::clamp(static_cast<int>(q.y() / grid.dy()), 0, grid.ny - 1);
-      return density(iy, ix);
-    };
-    const PointArray start = engine::sampleRobotPositions(description, placement, context.placement_rng);
+    const PointArray start = engine::sampleRobotPositions(
+        description, gridPlacementDensity(m.grid, context.initial_density), context.placement_rng);
     world_ = std::make_unique<engine::World>(description, start, context.streamSeed(kActuatorNoiseStream));
     mass_kg_ = m.mass_kg;
     max_force_N_ = m.mass_kg * p.max_accel_m_per_s2;

@@ -80,7 +80,7 @@ TEST(Config, OutOfRangeNamesKeyValueAndRange) {
   EXPECT_NE(errorOf({"--robots", "-5"}).find("robots"), std::string::npos);
   EXPECT_NE(errorOf({"--dt", "0"}).find("dt"), std::string::npos);
   EXPECT_NE(errorOf({"--substeps", "0"}).find("substeps"), std::string::npos);
-  EXPECT_NE(errorOf({"--physics", "bullet"}).find("box2d or ideal"), std::string::npos);
+  EXPECT_NE(errorOf({"--physics", "bullet"}).find("box2d, ideal, diff-drive or double-integrator"), std::string::npos);
   EXPECT_NE(errorOf({"--size", "641x480"}).find("even"), std::string::npos);
   EXPECT_NE(errorOf({"--robots"}).find("needs a value"), std::string::npos);
 }

@@ -41,5 +41,17 @@ TEST(Determinism, IdealFinalPositionsArePinned) {
   EXPECT_EQ(hash, 4981524899173353382ull) << "ideal hash is " << hash;
 }
 
+TEST(Determinism, DiffDriveFinalPositionsArePinned) {
+  const std::uint64_t hash = finalPositionsHash("diff-drive");
+  EXPECT_EQ(hash, finalPositionsHash("diff-drive")) << "two identical runs differ";
+  EXPECT_EQ(hash, 12757207023739680663ull) << "diff-drive hash is " << hash;
+}
+
+TEST(Determinism, DoubleIntegratorFinalPositionsArePinned) {
+  const std::uint64_t hash = finalPositionsHash("double-integrator");
+  EXPECT_EQ(hash, finalPositionsHash("double-integrator")) << "two identical runs differ";
+  EXPECT_EQ(hash, 2073915883111075334ull) << "double-integrator hash is " << hash;
+}
+
 }  // namespace
 }  // namespace swarm::scenario

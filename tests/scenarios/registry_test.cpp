@@ -127,7 +127,7 @@ TEST(Registry, EveryBuiltInPartIsListed) {
     for (const auto& x : registrations) out.push_back(x.name);
     return out;
   };
-  EXPECT_EQ(names(r.plants()), (std::vector<std::string>{"box2d", "ideal"}));
+  EXPECT_EQ(names(r.plants()), (std::vector<std::string>{"box2d", "ideal", "diff-drive", "double-integrator"}));
   EXPECT_EQ(names(r.estimators()), (std::vector<std::string>{"kde", "consensus", "local-kde"}));
   const auto controllers = names(r.controllers());
   EXPECT_EQ(std::vector<std::string>(controllers.begin(), controllers.begin() + 4),

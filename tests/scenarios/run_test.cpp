@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -76,7 +77,7 @@ TEST_F(Run, WritesMetricsSummaryTrajectoryAndFields) {
 }
 
 TEST_F(Run, SameSeedAndFlagsGiveIdenticalMetrics) {
-  for (std::string physics : {"box2d", "ideal"}) {
+  for (std::string physics : {"box2d", "ideal", "diff-drive", "double-integrator"}) {
     ScenarioConfig a = config("a"), b = config("b"), other = config("c");
     a.plant = b.plant = other.plant = physics;
     other.seed = 99;
@@ -104,6 +105,24 @@ TEST_F(Run, BadTargetFailsBeforeAnyOutput) {
   c.target = "image:/nonexistent/target.png";
   EXPECT_THROW(runScenario(definition_, c, nullptr), InputError);
   EXPECT_FALSE(std::filesystem::exists(c.out_dir));
+}
+
+// Plants with headings add a theta column to trajectory.csv; the others keep the six columns.
+TEST_F(Run, TrajectoryHasThetaWhereThePlantHasHeadings) {
+  for (std::string plant : {"diff-drive", "box2d"}) {
+    ScenarioConfig c = config(plant);
+    c.plant = plant;
+    c.trajectory = true;
+    c.duration_s = 0.2;
+    runScenario(definition_, c, nullptr);
+    std::istringstream lines(readAll(std::filesystem::path(c.out_dir) / "trajectory.csv"));
+    std::string header, first;
+    std::getline(lines, header);
+    std::getline(lines, first);
+    const bool headings = plant == "diff-drive";
+    EXPECT_EQ(header, headings ? "t,id,x,y,vx,vy,theta" : "t,id,x,y,vx,vy");
+    EXPECT_EQ(std::count(first.begin(), first.end(), ','), headings ? 6 : 5) << first;
+  }
 }
 
 }  // namespace

@@ -27,7 +27,10 @@ expect 2 "robots = '0'" --robots 0
 expect 2 "robots = '-3'" --robots -3
 expect 2 "dt = '0'" --dt 0
 expect 2 "substeps = '0'" --substeps 0
-expect 2 "box2d or ideal" --physics bullet
+expect 2 "box2d, ideal, diff-drive or double-integrator" --physics bullet
+expect 2 "dd-track" --plant diff-drive --dd-track 0
+expect 2 "wheels must sit inside the robot" --plant diff-drive --dd-track 0.02
+expect 2 "(di-gain + di-damping) * substep" --plant double-integrator --di-gain 300
 expect 2 "radius" --radius 0.7
 expect 2 "GiB" --robots 2000000000
 expect 2 "cannot be opened" --config "$work/absent.toml"

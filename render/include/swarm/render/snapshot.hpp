@@ -22,6 +22,7 @@ struct Snapshot {
   double arena_width_m = 1, arena_height_m = 1;
   PointArray positions_m;
   ScalarArray radii_m;
+  ScalarArray headings_rad;             // rad, counter-clockwise from +x; empty = no heading ticks
   PointArray velocity_targets_m_per_s;  // may be empty (robots then get the slow colour)
   GridField p_hat, p_star, vx, vy;      // ny x nx, row 0 = smallest y; may be empty ("no data")
   std::vector<ObstacleOutline> obstacles;

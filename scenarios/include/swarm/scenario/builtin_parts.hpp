@@ -4,6 +4,7 @@
 // also reachable through setParameter, flags, TOML and sweeps.
 #pragma once
 
+#include <swarm/control/diff_drive_tracking.hpp>
 #include <swarm/control/feedback_field.hpp>
 #include <swarm/control/kde.hpp>
 #include <swarm/scenario/parts.hpp>
@@ -34,6 +35,32 @@ struct Box2dPlantParams {
   double kp_per_s = 20.0;            // tracker proportional gain (also calibrates the noise)
   double kd = 0.0;                   // tracker derivative gain, dimensionless
   double max_accel_m_per_s2 = 50.0;  // force limit = mass * max_accel (inf allowed)
+};
+
+// plant diff-drive (parts/diff_drive_plant.cpp): rotating Box2D discs on two wheels, a tracking
+// law turning each velocity target into wheel speeds (docs/engine.md, "Differential drive").
+struct DiffDrivePlantParams {
+  control::DiffDriveLaw law = control::DiffDriveLaw::Offset;
+  double track_m = 0.008;                    // wheel separation, <= the robot's diameter
+  double wheel_gain_per_s = 100.0;           // wheel speed servo bandwidth
+  double max_wheel_speed_m_per_s = 0.5;      // inf allowed
+  double max_accel_m_per_s2 = 50.0;          // per-wheel force limit / (m/2), inf allowed
+  double max_lateral_force_N = 0.25;         // per wheel, inf allowed
+  double deadband_m_per_s = 1e-3;            // slower targets: wheels stopped
+  double offset_m = 0.004;                   // law offset
+  double heading_gain_per_s = 20.0;          // law turn
+  bool allow_reverse = false;                // laws offset and turn
+  double kilobot_speed_m_per_s = 0.01;       // law kilobot
+  double kilobot_turn_rate_rad_per_s = 2.0;  // law kilobot
+  double kilobot_tolerance_rad = 0.3;        // law kilobot
+};
+
+// plant double-integrator (parts/double_integrator_plant.cpp): point robots with momentum,
+// dV = (u - c V) dt + noise, u = c v_ref + k (v_ref - V) saturated at max_accel.
+struct DoubleIntegratorParams {
+  double damping_per_s = 1.0;         // c
+  double gain_per_s = 10.0;           // k
+  double max_accel_m_per_s2 = 2.0;    // |u| limit, inf allowed
 };
 
 // estimator kde (parts/kde_estimator.cpp): the reflected Gaussian KDE of control/kde.hpp.

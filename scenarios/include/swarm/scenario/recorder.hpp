@@ -55,6 +55,7 @@ class RunRecorder {
   std::vector<double> sample_times_, sample_errors_;
   std::vector<double> part_values_;  // one per part column, reused at every sample
   std::size_t next_figure_ = 0;
+  bool trajectory_headings_ = false;  // the theta column
   double next_sample_s_ = 0.0, next_frame_s_ = 0.0, next_flush_s_ = 1.0;
 };
 

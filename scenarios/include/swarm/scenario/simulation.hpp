@@ -12,6 +12,7 @@
 #include <swarm/control/grid.hpp>
 #include <swarm/control/packing.hpp>
 #include <swarm/control/target.hpp>
+#include <swarm/engine/placement.hpp>
 #include <swarm/engine/world.hpp>
 #include <swarm/scenario/config.hpp>
 #include <swarm/scenario/parts.hpp>
@@ -153,5 +154,9 @@ class FixedTarget final : public TargetSchedule {
 
 // Samples n points from a grid density (cell by inverse CDF, then uniform inside the cell).
 PointArray samplePointsFromGrid(const control::Grid& grid, const GridField& density, int n, Rng& rng);
+
+// A grid density as a placement density for engine::sampleRobotPositions (the cell's value at a
+// point; the grid and the field must outlive it).
+engine::PlacementDensity gridPlacementDensity(const control::Grid& grid, const GridField& density);
 
 }  // namespace swarm::scenario

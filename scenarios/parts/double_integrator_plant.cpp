@@ -1,0 +1,134 @@
+// plant double-integrator: point robots with momentum in ideal mode (no size, no collisions, reflecting
+// walls), each with a velocity tracker:
+//   dV = (u - c V) dt + noise,   u = c v_ref + k (v_ref - V), |u| <= max_accel,   dX = V dt
+// stepped at the substep h with semi-implicit Euler. It separates momentum and tracking lag from
+// collisions. Noise: a velocity kick per substep and axis of std (k + c) sqrt(2 sigma h). A kick dv
+// moves a free robot by h dv sum_j (1 - (k + c) h)^j = dv / (k + c) in total, so the long-run
+// displacement variance is 2 sigma h per substep and axis: MSD = 4 sigma t, as the paper's robots.
+#include <swarm/common/rng.hpp>
+#include <swarm/scenario/builtin_parts.hpp>
+#include <swarm/scenario/registry.hpp>
+#include <swarm/scenario/simulation.hpp>
+
+#include <cmath>
+#include <memory>
+
+namespace swarm::scenario {
+namespace {
+
+// Folds a coordinate into [0, length] as a mirror, flipping the velocity at each bounce.
+void reflect(double& x, double& v, double length) {
+  if (!std::isfinite(x)) return;  // left for the loop's guard to report
+  while (x < 0.0 || x > length) {
+    x = x < 0.0 ? -x : 2.0 * length - x;
+    v = -v;
+  }
+}
+
+void validateDoubleIntegrator(const DoubleIntegratorParams& p, double substep_s) {
+  const double pole = (p.gain_per_s + p.damping_per_s) * substep_s;
+  if (!(pole < 1.0))
+    throw InputError("plant double-integrator: (di-gain + di-damping) * substep = (" + formatDouble(p.gain_per_s) +
+                     " + " + formatDouble(p.damping_per_s) + ") 1/s * " + formatDouble(substep_s) + " s = " +
+                     formatDouble(pole) + ": must be < 1 (the tracker would overshoot; lower the gains or raise substeps)");
+}
+
+class DoubleIntegratorPlant final : public Plant {
+ public:
+  explicit DoubleIntegratorPlant(const PlantBuildContext& context)
+      : params_(context.config.params<DoubleIntegratorParams>()),
+        arena_(context.model.world.arena),
+        rng_(context.streamSeed(kActuatorNoiseStream)) {
+    const ScenarioConfig& c = context.config;
+    const SimulationModel& m = context.model;
+    validateDoubleIntegrator(params_, c.substepSeconds());
+    substeps_ = c.substeps;
+    h_ = c.substepSeconds();
+    kick_m_per_s_ = (params_.gain_per_s + params_.damping_per_s) * std::sqrt(2.0 * c.sigma_m2_per_s * h_);
+    mass_kg_ = m.mass_kg;
+    context.initial_state.positions_m =
+        samplePointsFromGrid(m.grid, context.initial_density, c.robots, context.placement_rng);
+    frozen_.assign(static_cast<std::size_t>(c.robots), 0);
+    if (!m.world.obstacles.empty())
+      context.warnings.push_back("plant 'double-integrator' ignores obstacles: point robots pass through them");
+  }
+
+  PlantTraits traits() const override { return PlantTraits{false, false, false}; }
+
+  // In place on the state (its velocities are the robots' own, V).
+  void step(const PointArray& targets, double /*dt_s*/, SwarmState& state, StageTimer& timer) override {
+    PointArray& x = state.positions_m;
+    PointArray& v = state.velocities_m_per_s;
+    const double c = params_.damping_per_s, k = params_.gain_per_s, a_max = params_.max_accel_m_per_s2;
+    int limited = 0;
+    for (int sub = 0; sub < substeps_; ++sub) {
+      for (Eigen::Index i = 0; i < x.rows(); ++i) {
+        if (frozen_[static_cast<std::size_t>(i)] != 0) {  // stopped where it stands
+          v.row(i).setZero();
+          state.forces_N.row(i).setZero();
+          continue;
+        }
+        double ux = c * targets(i, 0) + k * (targets(i, 0) - v(i, 0));
+        double uy = c * targets(i, 1) + k * (targets(i, 1) - v(i, 1));
+        const double magnitude_squared = ux * ux + uy * uy;
+        if (magnitude_squared > a_max * a_max) {
+          const double shrink = a_max / std::sqrt(magnitude_squared);
+          ux *= shrink;
+          uy *= shrink;
+          ++limited;
+        }
+        state.forces_N(i, 0) = mass_kg_(i) * ux;
+        state.forces_N(i, 1) = mass_kg_(i) * uy;
+        v(i, 0) += h_ * (ux - c * v(i, 0)) + kick_m_per_s_ * rng_.normal();
+        v(i, 1) += h_ * (uy - c * v(i, 1)) + kick_m_per_s_ * rng_.normal();
+        x(i, 0) += h_ * v(i, 0);
+        x(i, 1) += h_ * v(i, 1);
+        reflect(x(i, 0), v(i, 0), arena_.width_m);
+        reflect(x(i, 1), v(i, 1), arena_.height_m);
+      }
+    }
+    accel_limited_ = static_cast<double>(limited) / (static_cast<double>(substeps_) * static_cast<double>(x.rows()));
+    timer.finished(Stage::Physics);
+  }
+
+  void freezeRobot(int index) override {
+    if (index < 0 || index >= static_cast<int>(frozen_.size()))
+      throw ContractError("double-integrator freezeRobot index " + std::to_string(index));
+    frozen_[static_cast<std::size_t>(index)] = 1;
+  }
+
+  std::vector<std::string> metricColumns() const override { return {"accel_limited"}; }
+  void metricValues(double* values) const override { values[0] = accel_limited_; }
+
+ private:
+  DoubleIntegratorParams params_;
+  engine::Arena arena_;
+  Rng rng_;
+  ScalarArray mass_kg_;
+  std::vector<char> frozen_;
+  int substeps_ = 1;
+  double h_ = 0.0, kick_m_per_s_ = 0.0, accel_limited_ = 0.0;
+};
+
+}  // namespace
+
+void registerDoubleIntegratorPlant(PartRegistry& registry) {
+  PlantRegistration r;
+  r.name = "double-integrator";
+  r.description = "point robots with momentum: dV = (u - c V) dt + noise, velocity tracker u, reflecting walls, "
+                  "no collisions";
+  r.bodies = false;
+  r.bytes_per_robot = 250.0;
+  using P = DoubleIntegratorParams;
+  r.params<P>()
+      .number("di-damping", "1/s", "velocity damping c (drag per unit mass)", &P::damping_per_s, Range::nonNegative())
+      .number("di-gain", "1/s", "velocity tracker gain k", &P::gain_per_s, Range::positive())
+      .number("di-max-accel", "m/s^2", "tracker acceleration limit |u|", &P::max_accel_m_per_s2, Range::positive(true));
+  r.validate = [](const ScenarioConfig& c, std::vector<std::string>&) {
+    validateDoubleIntegrator(c.params<P>(), c.substepSeconds());
+  };
+  r.build = [](const PlantBuildContext& context) { return std::make_unique<DoubleIntegratorPlant>(context); };
+  registry.add(std::move(r));
+}
+
+}  // namespace swarm::scenario
