@@ -55,8 +55,9 @@ void validateWheelModel(const WheelModel& w, const WorldDescription& description
 //   moves    x[k+1] = x[k] + h u[k+1] f(theta[k]),  theta[k+1] = theta[k] + h w[k+1]
 // xi and zeta are independent (sum and difference of iid wheel noises), so the heading is a Gaussian
 // process independent of u and E[f(theta_j) . f(theta_k)] = exp(-Var(theta_j - theta_k) / 2). The
-// long-run MSD per substep is h^2 sum_n C_u(n) E cos(dtheta(n)). rho_u = (1 - a) exp(-h^2 Var_w / 2):
-// each substep the velocity left behind by the turn (sideways) is cancelled by the wheels' friction.
+// long-run MSD per substep is h^2 sum_n C_u(n) E cos(dtheta(n)). The speed the sideways friction takes
+// each substep (u (1 - cos(h w))) is left out: with it the model over-corrected by 10-40% against the
+// measurement (docs/engine.md), without it it is within the measurement's error where it is valid.
 double wheelNoiseMsdPerSubstep(double variance, const WheelModel& w, double radius_m) {
   const double h = w.substep_s;
   const double a = w.wheel_gain_per_s * h;
@@ -65,7 +66,7 @@ double wheelNoiseMsdPerSubstep(double variance, const WheelModel& w, double radi
   const double var_zeta = 2.0 * variance / (w.track_m * w.track_m);
   const double rho_w = 1.0 - a_w;
   const double var_w = a_w * a_w * var_zeta / (1.0 - rho_w * rho_w);
-  const double rho_u = (1.0 - a) * std::exp(-0.5 * h * h * var_w);
+  const double rho_u = 1.0 - a;
   const double var_u = a * a * var_xi / (1.0 - rho_u * rho_u);
   double sum = 1.0, rho_n = 1.0, rho_w_n = 1.0;
   for (int n = 1; n < 10000; ++n) {

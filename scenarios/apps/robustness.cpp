@@ -35,7 +35,7 @@ constexpr double kRadiusMultipliers[] = {1.0, 2.0, 2.4};
 struct Options {
   std::string scenario = "transport", out_dir, duration, controllers;
   int seeds = 3, jobs = 0;
-  bool no_noise = false, help = false;
+  bool no_noise = false, plants = false, help = false;
   std::vector<b::Assignment> sets;
 };
 
@@ -51,6 +51,10 @@ std::vector<b::ToolOption> toolOptions(Options& o) {
   };
   options.push_back(duration);
   options.push_back(b::switchOption("no-noise", "add every physics setting again with sigma = 0", o.no_noise));
+  options.push_back(b::switchOption("plants",
+                                    "compare the robot dynamics instead of the radii: ideal points, Box2D holonomic "
+                                    "discs, diff-drive discs (offset, turn and kilobot laws), double integrator",
+                                    o.plants));
   b::ToolOption controllers{"controllers", "A,B", "compare these controllers (each physics setting with each)", nullptr};
   controllers.apply = [&o](const std::string& value) {
     std::stringstream list(value);
@@ -78,7 +82,8 @@ std::string usage(const std::vector<b::ToolOption>& options) {
          "Runs the scenario as: ideal point robots, and Box2D discs at three radii (area fractions about\n"
          "8%, 32%, 46% whatever N and the arena), each with K seeds (default 3); --no-noise adds each of\n"
          "those with sigma = 0 (which also removes the controller's sigma term); --controllers runs every\n"
-         "setting with each controller. --set is passed to every run.\n"
+         "setting with each controller. --plants compares the robot dynamics at the paper's radius instead\n"
+         "(ideal, box2d, diff-drive with each tracking law, double-integrator). --set is passed to every run.\n"
          "Writes DIR/report.csv, DIR/report.md, DIR/compare.png and the runs in DIR/runs/. Finished runs are\n"
          "skipped on restart. See docs/sweeps.md.\n\n" +
          b::toolOptionsHelp(options) +
@@ -145,6 +150,29 @@ std::vector<Setting> buildSettings(const ScenarioFacts& facts, const Options& op
       ideal.physics = "ideal";
       ideal.varied = {{"physics", "ideal"}};
       finish(ideal);
+      if (opt.plants) {  // the dynamics at the paper's radius (r1, 8%)
+        const double r = std::stod(swarm::formatWith("%.3g", r1));
+        const auto disc = [&](const std::string& name, const std::string& plant, std::vector<b::Assignment> more) {
+          Setting s;
+          s.physics = plant;
+          s.radius_m = r;
+          s.area_fraction = facts.robots * std::numbers::pi * r * r / facts.area_m2;
+          s.name = name;
+          s.varied = {{"physics", plant}, {"radius", b::formatNumber(r)}};
+          s.varied.insert(s.varied.end(), more.begin(), more.end());
+          finish(s);
+        };
+        disc("box2d", "box2d", {});
+        disc("diff-drive_offset", "diff-drive", {{"dd-law", "offset"}});
+        disc("diff-drive_turn", "diff-drive", {{"dd-law", "turn"}});
+        disc("diff-drive_kilobot", "diff-drive", {{"dd-law", "kilobot"}});
+        Setting di;
+        di.name = "double-integrator";
+        di.physics = "double-integrator";
+        di.varied = {{"physics", "double-integrator"}};
+        finish(di);
+        continue;
+      }
       for (const double m : kRadiusMultipliers) {
         Setting s;
         s.physics = "box2d";
@@ -178,7 +206,7 @@ std::vector<b::RunSpec> buildRuns(const std::vector<Setting>& settings, const st
 
 const std::vector<std::string> kStats = {"final_l2",    "time_to_2x_plateau", "plateau",
                                          "mean_contacts", "max_overlap",      "max_overlap_over_radius",
-                                         "mean_limited_fraction"};
+                                         "mean_limited_fraction", "mean_heading_error"};
 
 struct SettingStats {
   const Setting* setting = nullptr;
@@ -204,6 +232,7 @@ SettingStats aggregate(const Setting& s, const std::vector<b::RunSpec>& runs, co
     v["max_overlap"].push_back(f.max_overlap);
     v["max_overlap_over_radius"].push_back(s.radius_m > 0 ? f.max_overlap / s.radius_m : std::nan(""));
     v["mean_limited_fraction"].push_back(f.mean_limited_fraction);
+    v["mean_heading_error"].push_back(f.mean_heading_error);
   }
   for (const auto& key : kStats) stats.mean_std[key] = b::meanStd(v[key]);
   // Rows aligned by index: every run of a setting shares the sample times.
@@ -253,8 +282,9 @@ std::string reportMarkdown(const std::vector<SettingStats>& all, const std::stri
       "N = " + shown(facts.robots, "%.0f") + " robots on " + shown(facts.area_m2) + " m^2, " + std::to_string(seeds) +
       " seeds per setting, mean ± std across seeds (sample std).\n\n"
       "| setting | controller | physics | radius [m] | area fraction | sigma [m^2/s] | seeds ok | final L2 | "
-      "t to 2x plateau [s] | plateau L2 | mean contacts | max overlap [m] | max overlap / radius | limited fraction |\n"
-      "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+      "t to 2x plateau [s] | plateau L2 | mean contacts | max overlap [m] | max overlap / radius | limited fraction | "
+      "heading error [rad] |\n"
+      "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
   for (const auto& stats : all) {
     const Setting& s = *stats.setting;
     md += "| " + s.name + " | " + (s.controller.empty() ? "(scenario's)" : s.controller) + " | " + s.physics + " | " +
@@ -283,7 +313,10 @@ std::string reportMarkdown(const std::vector<SettingStats>& all, const std::stri
       "- **mean contacts**: touching contacts per sample, averaged over the run (0 for ideal robots).\n"
       "- **max overlap**: the largest penetration between bodies over the run, in metres and as a fraction of the "
       "radius (a solver-quality check: a few percent is normal for Box2D).\n"
-      "- **limited fraction**: the fraction of robots whose velocity target hit `max-speed`, averaged over the run.\n\n"
+      "- **limited fraction**: the fraction of robots whose velocity target hit `max-speed`, averaged over the run.\n"
+      "- **heading error**: for plants with headings (diff-drive), the mean |heading - direction of the velocity "
+      "target| over the robots whose target is above the dead band, averaged over the run (pi/2 = random headings; "
+      "n/a for plants without headings).\n\n"
       "Curves of every setting: `compare.png` (mean across seeds, band = min..max). Per-run figures: `runs.csv`; "
       "the runs themselves: `runs/`.\n";
   return md;

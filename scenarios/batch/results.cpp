@@ -163,6 +163,10 @@ RunFigures readRunFigures(const std::string& run_dir) {
   f.mean_contacts = meanStd(metrics.column("contacts")).first;
   f.max_overlap = *std::max_element(overlap.begin(), overlap.end());
   f.mean_limited_fraction = meanStd(metrics.column("limited_fraction")).first;
+  if (metrics.values.count("heading_error") != 0 && f.t.size() > 1) {
+    const auto& heading = metrics.column("heading_error");
+    f.mean_heading_error = meanStd(std::vector<double>(heading.begin() + 1, heading.end())).first;
+  }
   return f;
 }
 

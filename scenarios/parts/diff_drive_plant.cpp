@@ -109,10 +109,11 @@ class DiffDrivePlant final : public Plant {
   }
   double engineStepSeconds() const override { return world_->box2dStepSeconds(); }
 
-  std::vector<std::string> metricColumns() const override { return {"heading_error", "wheel_limited"}; }
+  std::vector<std::string> metricColumns() const override { return {"heading_error", "wheel_limited", "sliding"}; }
   void metricValues(double* values) const override {
     values[0] = heading_error_rad_;
     values[1] = wheel_limited_;
+    values[2] = static_cast<double>(world_->slidingCount()) / world_->robotCount();  // last substep
   }
   void writeSummary(JsonObject& summary, const RunHistory& /*history*/) const override {
     JsonObject plant;

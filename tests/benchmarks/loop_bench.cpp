@@ -358,6 +358,32 @@ void BM_SimulationConsensus(benchmark::State& state) {
 }
 BENCHMARK(BM_SimulationConsensus)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 
+// Robot dynamics against each other on the paper's transport (N = 1,024, defaults): 0 = box2d
+// (holonomic discs), 1 = diff-drive (offset law), 2 = diff-drive (turn law), 3 = double-integrator.
+// Per period: the whole period and the plant's share (tracker + physics). docs/performance.md
+// records diff-drive / box2d from one run of these.
+void BM_SimulationPlant(benchmark::State& state) {
+  static const char* const kPlants[][2] = {
+      {"box2d", "offset"}, {"diff-drive", "offset"}, {"diff-drive", "turn"}, {"double-integrator", "offset"}};
+  const auto* const plant = kPlants[state.range(0)];
+  scenario::ScenarioConfig c;
+  for (const auto& [key, value] : {std::pair<const char*, const char*>{"plant", plant[0]}, {"dd-law", plant[1]},
+                                   {"quiet", "true"}})
+    scenario::setParameter(c, key, value, "bench");
+  scenario::Simulation simulation(c);
+  for (int k = 0; k < 50; ++k) simulation.advance();  // past the first spreading of the swarm
+  const scenario::StageProfile before = simulation.profile();
+  const auto t0 = Clock::now();
+  for (auto _ : state) simulation.advance();
+  const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
+  const scenario::StageProfile& p = simulation.profile();
+  const double it = static_cast<double>(state.iterations());
+  state.SetLabel(std::string(plant[0]) + (std::string(plant[0]) == "diff-drive" ? std::string(" ") + plant[1] : ""));
+  state.counters["period_ms"] = 1e3 * wall / it;
+  state.counters["plant_ms"] = 1e3 * (p.physics + p.tracker - before.physics - before.tracker) / it;
+}
+BENCHMARK(BM_SimulationPlant)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+
 // The same in ideal mode (point robots): the loop's own cost, which Box2D does not hide.
 void BM_SimulationIdeal(benchmark::State& state) {
   const Setup s = setupFor(static_cast<int>(state.range(0)));

@@ -21,7 +21,7 @@ constexpr double kPi = std::numbers::pi;
 WheelModel defaultWheels(double h = 0.005) {
   WheelModel w;
   w.substep_s = h;
-  return w;  // track 8 mm, gain 100 1/s, 50 m/s^2, 0.25 N per wheel: the plant's defaults
+  return w;  // track 8 mm, gain 20 1/s, 50 m/s^2, 0.25 N per wheel: the plant's defaults
 }
 
 PointArray onePoint(double x, double y) {
@@ -68,7 +68,8 @@ TEST(DiffDriveWheels, SpeedAndTurnRateFollowTheWheels) {
 }
 
 // Commanded to a fixed velocity through each tracking law from a heading 90 degrees off, the robot's
-// velocity is within 5% of the command after the documented time (docs/engine.md): 0.5 s.
+// velocity is within 5% of the command after the documented time (docs/engine.md): 0.5 s
+// (measured 0.235 s offset, 0.245 s turn).
 TEST(DiffDriveWheels, ConvergesToACommandedVelocityWithinTheDocumentedTime) {
   for (const auto law : {control::DiffDriveLaw::Offset, control::DiffDriveLaw::TurnThenDrive}) {
     const WorldDescription d = sameRobots(1, 0.005, 0.01, Arena{4.0, 4.0});
@@ -93,9 +94,9 @@ TEST(DiffDriveWheels, ConvergesToACommandedVelocityWithinTheDocumentedTime) {
 }
 
 // Two robots driven head-on: they meet, push at full wheel force and stop. The overlap stays under
-// the documented bound (docs/engine.md): at impact under 15% of r (Box2D resolves dynamic pairs after
-// the fact; closing at 0.2 m/s is 0.2 r per 5 ms substep; measured 0.097 r), pushing at full wheel
-// force under 5% of r (measured 0.044 r).
+// the documented bound (docs/engine.md): under 5% of r at impact and while pushing (measured 0.014 r
+// for both at the defaults; Box2D resolves dynamic pairs after the fact, so a faster approach
+// overlaps more at impact: 0.1 r at a 100 1/s wheel gain).
 TEST(DiffDriveWheels, HeadOnCollisionDoesNotInterpenetrate) {
   const WorldDescription d = sameRobots(2, 0.005, 0.01, Arena{1.0, 1.0});
   PointArray start(2, 2);
@@ -117,7 +118,7 @@ TEST(DiffDriveWheels, HeadOnCollisionDoesNotInterpenetrate) {
   std::printf("head-on at 0.1 m/s each: deepest overlap %.4f r (impact), %.4f r (pushing); centre distance %.4f r\n",
               deepest / 0.005, deepest_pushing / 0.005, gap / 0.005);
   EXPECT_GT(touching_steps, 300);
-  EXPECT_LT(deepest, 0.15 * 0.005);
+  EXPECT_LT(deepest, 0.05 * 0.005);
   EXPECT_LT(deepest_pushing, 0.05 * 0.005);
   EXPECT_GT(gap, 2.0 * 0.005 * 0.98);
 }
@@ -176,10 +177,24 @@ TEST(DiffDriveNoise, FreeRobotsHoldingStillDiffuseWithSigma) {
   }
 }
 
+// Beyond the calibrated range (the plant warns there): at the paper's sigma = 5e-4 with 5 mm robots
+// the noise turns a robot by ~0.37 rad per substep; the heading decorrelates within a forward run
+// faster than the Gaussian model says, and free robots diffuse slower than sigma (0.72 measured).
+TEST(DiffDriveNoise, OutsideTheCalibratedRangeTheWarningIsWarranted) {
+  const WheelModel w = defaultWheels(0.005);
+  const double s = wheelNoiseStd(5e-4, w, 0.005);
+  EXPECT_GT(wheelNoiseTurnPerSubstep(s * s, w, 0.005), kWheelNoiseCalibratedTurnRad);
+  const double inside = wheelNoiseStd(1e-4, w, 0.005);
+  EXPECT_LT(wheelNoiseTurnPerSubstep(inside * inside, w, 0.005), kWheelNoiseCalibratedTurnRad);
+  const double ratio = measuredDiffusionRatio(5e-4, 0.005, 500, 4.0);
+  std::printf("sigma 5e-4 (outside): MSD / (4 sigma t) = %.3f\n", ratio);
+  EXPECT_GT(std::abs(ratio - 1.0), 0.10);
+}
+
 // Without turning the calibration is twice a holonomic axis: 8 sigma / h per wheel.
 TEST(DiffDriveNoise, CalibrationReducesToTheOneAxisFormulaWithoutTurning) {
   WheelModel w = defaultWheels(0.005);
-  const double sigma = 1e-6;  // tiny noise: hardly any turning within a forward correlation time
+  const double sigma = 1e-8;  // tiny noise: hardly any turning within a forward correlation time
   EXPECT_NEAR(wheelNoiseStd(sigma, w, 0.005), std::sqrt(8.0 * sigma / 0.005), 1e-3 * std::sqrt(8.0 * sigma / 0.005));
   EXPECT_GT(wheelNoiseStd(5e-4, w, 0.005), std::sqrt(8.0 * 5e-4 / 0.005));  // turning shortens the runs
   EXPECT_NEAR(wheelNoiseMsdPerSubstep(std::pow(wheelNoiseStd(5e-4, w, 0.005), 2), w, 0.005), 4.0 * 5e-4 * 0.005, 1e-12);
@@ -208,7 +223,7 @@ TEST(DiffDriveDeterminism, SameSeedSameStateBitForBit) {
   const std::uint64_t a = runSeeded(42);
   EXPECT_EQ(a, runSeeded(42));
   EXPECT_NE(a, runSeeded(43));
-  EXPECT_EQ(a, 0x35660e57f99f6931ull) << std::hex << "hash 0x" << a;  // pinned: Debian's Box2D 2.4.1, x86-64
+  EXPECT_EQ(a, 0x3dd31217240c48b2ull) << std::hex << "hash 0x" << a;  // pinned: Debian's Box2D 2.4.1, x86-64
 }
 
 TEST(DiffDriveWorldInput, RejectsWheelsOutsideTheRobotAndAnOvershootingServo) {

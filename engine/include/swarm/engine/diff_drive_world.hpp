@@ -15,7 +15,7 @@ namespace swarm::engine {
 // the contact point's lateral velocity, up to max_lateral_force_N per wheel.
 struct WheelModel {
   double track_m = 0.008;             // distance between the two wheels; at most the robot's diameter
-  double wheel_gain_per_s = 100.0;    // wheel speed servo bandwidth (forward mode)
+  double wheel_gain_per_s = 20.0;     // wheel speed servo bandwidth (forward mode), as box2d's kp
   double max_accel_m_per_s2 = 50.0;   // per-wheel force limit / (m / 2) (inf allowed)
   double max_lateral_force_N = 0.25;  // per wheel (inf allowed: no sideways slip at all)
   double substep_s = 0.005;           // the physics substep the noise is calibrated for

@@ -111,6 +111,8 @@ struct RunFigures {
   static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
   double plateau = kNaN, time_to_2x = kNaN, mean_contacts = kNaN, max_overlap = kNaN,
          mean_limited_fraction = kNaN;
+  // Mean of metrics.csv's heading_error over the samples after t = 0 (plants with headings; else NaN).
+  double mean_heading_error = kNaN;
   std::vector<double> t, l2_error;  // the run's error curve (for plots)
   std::string problem;              // why metrics.csv gave no figures ("" if it did or there is none)
 };

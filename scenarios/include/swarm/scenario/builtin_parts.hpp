@@ -42,7 +42,7 @@ struct Box2dPlantParams {
 struct DiffDrivePlantParams {
   control::DiffDriveLaw law = control::DiffDriveLaw::Offset;
   double track_m = 0.008;                    // wheel separation, <= the robot's diameter
-  double wheel_gain_per_s = 100.0;           // wheel speed servo bandwidth
+  double wheel_gain_per_s = 20.0;            // wheel speed servo bandwidth (as box2d's kp)
   double max_wheel_speed_m_per_s = 0.5;      // inf allowed
   double max_accel_m_per_s2 = 50.0;          // per-wheel force limit / (m/2), inf allowed
   double max_lateral_force_N = 0.25;         // per wheel, inf allowed
