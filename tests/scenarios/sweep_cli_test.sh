@@ -83,7 +83,7 @@ fi
 err=$("$bin/robustness" --seeds 2 --duration 0.4 --set robots=64 --out "$work/r" 2>&1); rc=$?
 [[ $rc -eq 0 && "$err" == *"8 runs: 8 ran"* ]] && ok "robustness: $err" || fail "robustness rc=$rc: $err"
 rep="$work/r/report.csv"
-[[ "$(head -1 "$rep")" == "setting,physics,radius_m,area_fraction,sigma,seeds_ok,seeds,final_l2_mean,final_l2_std,time_to_2x_plateau_mean,time_to_2x_plateau_std,plateau_mean,plateau_std,mean_contacts_mean,mean_contacts_std,max_overlap_mean,max_overlap_std,max_overlap_over_radius_mean,max_overlap_over_radius_std,mean_limited_fraction_mean,mean_limited_fraction_std" ]] \
+[[ "$(head -1 "$rep")" == "setting,physics,radius_m,area_fraction,sigma,seeds_ok,seeds,final_l2_mean,final_l2_std,time_to_2x_plateau_mean,time_to_2x_plateau_std,plateau_mean,plateau_std,mean_contacts_mean,mean_contacts_std,max_overlap_mean,max_overlap_std,max_overlap_over_radius_mean,max_overlap_over_radius_std,mean_limited_fraction_mean,mean_limited_fraction_std,mean_heading_error_mean,mean_heading_error_std" ]] \
   && ok "report.csv header" || fail "report.csv header: $(head -1 "$rep")"
 settings=$(tail -n +2 "$rep" | cut -d, -f1 | tr '\n' ' ')
 [[ "$settings" == "ideal box2d_r=0.02 box2d_r=0.04 box2d_r=0.048 " ]] && ok "settings: $settings" || fail "settings: $settings"
