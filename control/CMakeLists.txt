@@ -8,6 +8,8 @@ add_library(swarm_control
   packing.cpp
   cosine_basis.cpp
   comm_graph.cpp
+  sliced_wasserstein.cpp
+  target_region.cpp
 )
 target_include_directories(swarm_control PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}> PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
