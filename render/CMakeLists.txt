@@ -9,6 +9,9 @@ add_library(swarm_render
   video_pipe.cpp
   frame_output.cpp
   plots.cpp
+  panels.cpp
+  chart.cpp
+  svg.cpp
 )
 target_include_directories(swarm_render PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}> PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

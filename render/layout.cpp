@@ -14,7 +14,8 @@ constexpr std::pair<const char*, Panel> kNames[] = {
     {"target", Panel::Target}, {"p_star", Panel::Target},   {"field", Panel::Field},
     {"velocity", Panel::Field}, {"local", Panel::Local},
 };
-constexpr const char* kValid = "valid panels: swarm, density (estimate), target (p_star), field (velocity), local";
+constexpr const char* kValid =
+    "valid panels: swarm, density (estimate), target (p_star), field (velocity), local; or auto, auto:PANELS, focus:PANELS";
 
 std::string trim(const std::string& s) {
   const auto b = s.find_first_not_of(" \t");
@@ -50,7 +51,26 @@ Layout parseLayout(const std::string& spec) {
   Layout layout;
   layout.panels.clear();
   layout.columns = 0;
-  const auto rows = split(spec, '/');
+  std::string lowered = trim(spec);
+  std::transform(lowered.begin(), lowered.end(), lowered.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  // auto / auto:PANELS / focus:PANELS: one list, arranged for the frame when it is drawn.
+  std::string body = spec;
+  if (lowered == "auto") {
+    layout.panels = {Panel::Swarm, Panel::Field, Panel::Density, Panel::Target};
+    layout.columns = 2;
+    layout.arrangement = Layout::Arrangement::Auto;
+    return layout;
+  }
+  for (const auto& [prefix, arrangement] :
+       {std::pair{std::string("auto:"), Layout::Arrangement::Auto}, std::pair{std::string("focus:"), Layout::Arrangement::Focus}})
+    if (lowered.rfind(prefix, 0) == 0) {
+      layout.arrangement = arrangement;
+      body = trim(spec).substr(prefix.size());
+      if (body.find('/') != std::string::npos)
+        throw InputError("layout '" + spec + "': " + prefix + " takes one comma-separated list of panels, without '/'");
+    }
+  const auto rows = split(body, '/');
   for (const auto& row : rows) {
     const auto names = split(row, ',');
     for (const auto& raw : names) {
@@ -65,6 +85,10 @@ Layout parseLayout(const std::string& spec) {
       layout.panels.push_back(it->second);
     }
     const int count = static_cast<int>(names.size());
+    if (layout.arrangement != Layout::Arrangement::Grid) {
+      layout.columns = count;  // a starting point; the arrangement is chosen for the frame
+      continue;
+    }
     if (layout.columns == 0) layout.columns = count;
     if (count != layout.columns)
       throw InputError("layout '" + spec + "': row '" + trim(row) + "' has " + std::to_string(count) +

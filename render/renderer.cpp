@@ -6,6 +6,7 @@
 #include <GL/glext.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <stdexcept>
 #include <string>
@@ -23,14 +24,14 @@ vec4 pixelToClip(vec2 p) { return vec4(p.x / uSize.x * 2.0 - 1.0, p.y / uSize.y 
 
 constexpr const char* kTriangleVs = R"(
 layout(location = 0) in vec2 aPos;
-layout(location = 1) in vec3 aColor;
-out vec3 vColor;
+layout(location = 1) in vec4 aColor;
+out vec4 vColor;
 void main() { vColor = aColor; gl_Position = pixelToClip(aPos); }
 )";
 constexpr const char* kTriangleFs = R"(
-in vec3 vColor;
+in vec4 vColor;
 out vec4 fragColor;
-void main() { fragColor = vec4(vColor, 1.0); }
+void main() { fragColor = vColor; }
 )";
 
 // Discs: one instanced quad per disc; the fragment shader keeps what lies inside the radius, with a one
@@ -80,7 +81,7 @@ void main() { fragColor = vec4(texture(uCells, vUv).rgb, 1.0); }
 
 struct Vertex {
   float x, y;
-  std::uint8_t r, g, b, pad;
+  std::uint8_t r, g, b, a;
 };
 struct DiscInstance {
   float cx, cy, radius;
@@ -253,7 +254,7 @@ struct Renderer::Impl {
     glEnableVertexAttribArray(0);
     glVertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, sizeof(Vertex), nullptr);
     glEnableVertexAttribArray(1);
-    glVertexAttribPointer(1, 3, GL_UNSIGNED_BYTE, GL_TRUE, sizeof(Vertex),
+    glVertexAttribPointer(1, 4, GL_UNSIGNED_BYTE, GL_TRUE, sizeof(Vertex),
                           reinterpret_cast<const void*>(offsetof(Vertex, r)));
 
     glGenVertexArrays(1, &disc_vao);
@@ -290,7 +291,57 @@ struct Renderer::Impl {
     const float x0 = static_cast<float>(v.x), y0 = static_cast<float>(v.y);
     const float x1 = x0 + static_cast<float>(v.width), y1 = y0 + static_cast<float>(v.height);
     for (auto [x, y] : {std::pair{x0, y0}, {x1, y0}, {x1, y1}, {x0, y0}, {x1, y1}, {x0, y1}})
-      vertices.push_back({x, y, c.r, c.g, c.b, 0});
+      vertices.push_back({x, y, c.r, c.g, c.b, 255});
+  }
+  void pushTriangle(float x0, float y0, float x1, float y1, float x2, float y2, Rgb c, std::uint8_t alpha = 255) {
+    vertices.push_back({x0, y0, c.r, c.g, c.b, alpha});
+    vertices.push_back({x1, y1, c.r, c.g, c.b, alpha});
+    vertices.push_back({x2, y2, c.r, c.g, c.b, alpha});
+  }
+  // A segment as a quad, extended by half its width at both ends so that the pieces of a polyline
+  // overlap at their joints.
+  void pushSegment(float x0, float y0, float x1, float y1, float w, Rgb c) {
+    const float dx = x1 - x0, dy = y1 - y0, len = std::hypot(dx, dy);
+    if (len <= 0) return;
+    const float ux = dx / len * w * 0.5f, uy = dy / len * w * 0.5f;
+    const float ax = x0 - ux, ay = y0 - uy, bx = x1 + ux, by = y1 + uy;
+    pushTriangle(ax - uy, ay + ux, bx - uy, by + ux, bx + uy, by - ux, c);
+    pushTriangle(ax - uy, ay + ux, bx + uy, by - ux, ax + uy, ay - ux, c);
+  }
+  void pushMarker(const Marker& m) {
+    const float r = 0.5f * m.size, cx = m.cx, cy = m.cy;
+    switch (m.shape) {
+      case MarkerShape::Circle:
+        instances.push_back({cx, cy, r, m.color.r, m.color.g, m.color.b, 0});
+        break;
+      case MarkerShape::Square:
+        pushTriangle(cx - r, cy - r, cx + r, cy - r, cx + r, cy + r, m.color);
+        pushTriangle(cx - r, cy - r, cx + r, cy + r, cx - r, cy + r, m.color);
+        break;
+      case MarkerShape::Diamond:
+        pushTriangle(cx - r, cy, cx, cy - r, cx + r, cy, m.color);
+        pushTriangle(cx - r, cy, cx + r, cy, cx, cy + r, m.color);
+        break;
+      case MarkerShape::TriangleUp: pushTriangle(cx - r, cy + 0.8f * r, cx + r, cy + 0.8f * r, cx, cy - r, m.color); break;
+      case MarkerShape::TriangleDown: pushTriangle(cx - r, cy - 0.8f * r, cx + r, cy - 0.8f * r, cx, cy + r, m.color); break;
+    }
+  }
+  void drawTriangles(GLint first, GLsizei count) {
+    if (count <= 0) return;
+    glUseProgram(triangle_program);
+    glBindVertexArray(triangle_vao);
+    glDrawArrays(GL_TRIANGLES, first, count);
+  }
+  void drawDiscs(std::size_t first, std::size_t count) {
+    if (count == 0) return;
+    glUseProgram(disc_program);
+    glBindVertexArray(disc_vao);
+    glBindBuffer(GL_ARRAY_BUFFER, disc_vbo);
+    glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, sizeof(DiscInstance),
+                          reinterpret_cast<const void*>(first * sizeof(DiscInstance)));
+    glVertexAttribPointer(2, 3, GL_UNSIGNED_BYTE, GL_TRUE, sizeof(DiscInstance),
+                          reinterpret_cast<const void*>(first * sizeof(DiscInstance) + offsetof(DiscInstance, r)));
+    glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, static_cast<GLsizei>(count));
   }
 
   const Image& draw(const Scene& s) {
@@ -307,17 +358,40 @@ struct Renderer::Impl {
     glEnable(GL_BLEND);
     glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
 
-    // One vertex buffer: the rects first (drawn under the heat maps), then the triangles.
+    // One vertex buffer in drawing order: rects, (heat maps), bands, triangles, polylines, (discs),
+    // markers; and one instance buffer: discs, then circle markers.
     vertices.clear();
     for (const auto& r : s.rects) pushQuad(r.rect, r.color);
-    const auto rect_vertices = static_cast<GLsizei>(vertices.size());
-    for (const auto& t : s.triangles)
-      for (int k = 0; k < 3; ++k) vertices.push_back({t.x[k], t.y[k], t.color.r, t.color.g, t.color.b, 0});
+    const auto rect_end = static_cast<GLsizei>(vertices.size());
+    for (const auto& band : s.bands) {
+      const float* p = s.band_samples.data() + 3 * static_cast<std::size_t>(band.first);
+      const auto alpha = static_cast<std::uint8_t>(std::lround(std::clamp(band.alpha, 0.0f, 1.0f) * 255));
+      for (int i = 0; i + 1 < band.count; ++i) {
+        const float xa = p[3 * i], la = p[3 * i + 1], ha = p[3 * i + 2], xb = p[3 * i + 3], lb = p[3 * i + 4], hb = p[3 * i + 5];
+        pushTriangle(xa, la, xb, lb, xb, hb, band.color, alpha);
+        pushTriangle(xa, la, xb, hb, xa, ha, band.color, alpha);
+      }
+    }
+    for (const auto& t : s.triangles) pushTriangle(t.x[0], t.y[0], t.x[1], t.y[1], t.x[2], t.y[2], t.color);
+    for (const auto& polygon : s.polygons) {  // convex: a fan is exact
+      const float* p = s.polygon_points.data() + 2 * static_cast<std::size_t>(polygon.first);
+      for (int k = 1; k + 1 < polygon.count; ++k)
+        pushTriangle(p[0], p[1], p[2 * k], p[2 * k + 1], p[2 * k + 2], p[2 * k + 3], polygon.color);
+    }
+    for (const auto& line : s.polylines)
+      forEachDash(s.points.data() + 2 * static_cast<std::size_t>(line.first), line.count, line.dash_px, line.gap_px,
+                  [&](float x0, float y0, float x1, float y1) { pushSegment(x0, y0, x1, y1, line.width, line.color); });
+    const auto lines_end = static_cast<GLsizei>(vertices.size());
+    instances.clear();
+    for (const auto& d : s.discs) instances.push_back({d.cx, d.cy, d.radius, d.color.r, d.color.g, d.color.b, 0});
+    const std::size_t disc_count = instances.size();
+    for (const auto& m : s.markers) pushMarker(m);
+    const auto marker_end = static_cast<GLsizei>(vertices.size());
     upload(triangle_vbo, triangle_capacity, vertices.data(),
            static_cast<GLsizeiptr>(vertices.size() * sizeof(Vertex)));
-    glUseProgram(triangle_program);
-    glBindVertexArray(triangle_vao);
-    if (rect_vertices > 0) glDrawArrays(GL_TRIANGLES, 0, rect_vertices);
+    upload(disc_vbo, disc_capacity, instances.data(),
+           static_cast<GLsizeiptr>(instances.size() * sizeof(DiscInstance)));
+    drawTriangles(0, rect_end);
 
     glUseProgram(heat_program);
     glBindVertexArray(empty_vao);
@@ -332,22 +406,10 @@ struct Renderer::Impl {
       glDrawArrays(GL_TRIANGLE_STRIP, 0, 4);
     }
 
-    const auto total_vertices = static_cast<GLsizei>(vertices.size());
-    if (total_vertices > rect_vertices) {
-      glUseProgram(triangle_program);
-      glBindVertexArray(triangle_vao);
-      glDrawArrays(GL_TRIANGLES, rect_vertices, total_vertices - rect_vertices);
-    }
-
-    instances.clear();
-    for (const auto& d : s.discs) instances.push_back({d.cx, d.cy, d.radius, d.color.r, d.color.g, d.color.b, 0});
-    if (!instances.empty()) {
-      upload(disc_vbo, disc_capacity, instances.data(),
-             static_cast<GLsizeiptr>(instances.size() * sizeof(DiscInstance)));
-      glUseProgram(disc_program);
-      glBindVertexArray(disc_vao);
-      glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, static_cast<GLsizei>(instances.size()));
-    }
+    drawTriangles(rect_end, lines_end - rect_end);
+    drawDiscs(0, disc_count);
+    drawTriangles(lines_end, marker_end - lines_end);
+    drawDiscs(disc_count, instances.size() - disc_count);
 
     glBindFramebuffer(GL_READ_FRAMEBUFFER, msaa_fbo);
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, resolve_fbo);

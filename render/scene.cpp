@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "panels.hpp"
 #include "raster.hpp"
 
 namespace swarm::render {
@@ -20,33 +21,153 @@ constexpr std::array<std::array<float, 3>, 17> kViridis{{
     {0.845561f, 0.887322f, 0.099702f}, {0.993248f, 0.906157f, 0.143936f},
 }};
 
-constexpr Rgb kInk{30, 30, 30};
-constexpr Rgb kBorder{60, 60, 60};
-constexpr Rgb kPlotBackground{255, 255, 255};
-constexpr Rgb kObstacle{150, 150, 150};
-constexpr Rgb kLink{205, 215, 230};  // communication links
-constexpr Rgb kChosen{220, 40, 40};  // the robot of the local-estimate panel
-constexpr Rgb kArrow{25, 35, 110};
-constexpr Rgb kBanner{242, 242, 242};
+// Type scales with the frame: 2.2% of its smaller side (24 px at 1080p, 12 px at 960x540), and never
+// below 9 px.
+float frameFont(int width_px, int height_px) {
+  return std::clamp(0.022f * static_cast<float>(std::min(width_px, height_px)), 9.0f, 64.0f);
+}
+int bannerHeight(const Layout& layout, float font) { return layout.overlay ? static_cast<int>(std::lround(font * 1.9f)) : 0; }
 
-std::string format(const char* fmt, double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, fmt, v);
-  return buf;
+// What a panel's cell holds around its plot: the title above, tick numbers and the caption below,
+// tick numbers left, the colour bar (or the arrow legend) and its numbers right.
+struct Margins {
+  int left = 0, right = 0, top = 0, bottom = 0;
+};
+Margins cellMargins(const Style& s) {
+  Margins m;
+  m.top = static_cast<int>(s.title_px * 1.7f);
+  m.bottom = static_cast<int>(s.font_px * 3.3f);
+  m.left = static_cast<int>(s.font_px * 2.9f);
+  m.right = static_cast<int>(s.font_px * 5.4f);
+  return m;
+}
+Viewport plotArea(const Viewport& cell, const Margins& m) {
+  return {cell.x + m.left, cell.y + m.top, std::max(0, cell.width - m.left - m.right),
+          std::max(0, cell.height - m.top - m.bottom)};
 }
 
-struct Geometry {
-  float unit = 1;      // min(cell width, cell height): every size below scales with it
-  float title_px = 12, label_px = 10, line_px = 1;
-};
+// --- arrangements ---------------------------------------------------------------------------------
 
-// Maps arena metres into the plot viewport (y up in metres, down in pixels).
-struct ArenaMap {
-  Viewport plot;
-  double scale = 1;
-  float x(double xm) const { return static_cast<float>(plot.x + xm * scale); }
-  float y(double ym) const { return static_cast<float>(plot.y + plot.height - ym * scale); }
-};
+std::vector<Viewport> gridCells(const Viewport& area, int count, int columns) {
+  columns = std::max(1, columns);
+  const int rows = std::max(1, (count + columns - 1) / columns);
+  std::vector<Viewport> cells;
+  for (int i = 0; i < count; ++i) {
+    const int r = i / columns, c = i % columns;
+    Viewport cell{area.x + c * area.width / columns, area.y + r * area.height / rows, 0, 0};
+    cell.width = area.x + (c + 1) * area.width / columns - cell.x;
+    cell.height = area.y + (r + 1) * area.height / rows - cell.y;
+    cells.push_back(cell);
+  }
+  return cells;
+}
+
+// Total plot area of the cells, or -1 when a plot would be too small to read (side < 4 fonts).
+double arrangementScore(const std::vector<Viewport>& cells, const Style& style, double aspect) {
+  const Margins m = cellMargins(style);
+  double score = 0;
+  for (const auto& cell : cells) {
+    const Viewport a = plotArea(cell, m);
+    const double scale = std::min(a.width / aspect, static_cast<double>(a.height));
+    if (scale * std::min(aspect, 1.0) < 4.0 * style.font_px) return -1;
+    score += scale * scale * aspect;
+  }
+  return score;
+}
+
+// The first panel large, the others in a grid of `columns` columns beside it (right in a wide area,
+// below in a tall one), the large cell taking `split` of the width (or height).
+std::vector<Viewport> focusCells(const Viewport& area, int count, int columns, double split) {
+  std::vector<Viewport> cells;
+  const bool wide = area.width >= area.height;
+  Viewport big = area, rest = area;
+  if (wide) {
+    big.width = static_cast<int>(std::lround(area.width * split));
+    rest.x = area.x + big.width;
+    rest.width = area.width - big.width;
+  } else {
+    big.height = static_cast<int>(std::lround(area.height * split));
+    rest.y = area.y + big.height;
+    rest.height = area.height - big.height;
+  }
+  cells.push_back(big);
+  for (const auto& cell : gridCells(rest, count - 1, columns)) cells.push_back(cell);
+  return cells;
+}
+
+// The cell a plot of this area needs: its plot (the largest with the arena's aspect) and margins.
+Viewport contentOf(const Viewport& cell, const Margins& m, double aspect) {
+  const Viewport a = plotArea(cell, m);
+  const double scale = std::min(a.width / aspect, static_cast<double>(a.height));
+  const int w = static_cast<int>(std::lround(scale * aspect)), h = static_cast<int>(std::lround(scale));
+  return {0, 0, w + m.left + m.right, h + m.top + m.bottom};
+}
+
+// A focus arrangement with its slack moved out of the cells: the large panel and the grid beside it
+// each as tight as their plots, the free space shared evenly before, between and after them.
+std::vector<Viewport> packFocus(const std::vector<Viewport>& cells, const Viewport& area, const Style& style, double aspect) {
+  if (cells.size() < 2) return cells;
+  const Margins m = cellMargins(style);
+  const bool wide = cells[1].x > cells[0].x;
+  const Viewport big = contentOf(cells[0], m, aspect);
+  int small_w = 0, small_h = 0;
+  for (std::size_t i = 1; i < cells.size(); ++i) {
+    const Viewport c = contentOf(cells[i], m, aspect);
+    small_w = std::max(small_w, c.width);
+    small_h = std::max(small_h, c.height);
+  }
+  // The small cells' grid: as many columns as the arrangement had.
+  int columns = 0;
+  for (std::size_t i = 1; i < cells.size() && cells[i].y == cells[1].y; ++i) ++columns;
+  columns = std::max(1, columns);
+  const int count = static_cast<int>(cells.size()) - 1, rows = (count + columns - 1) / columns;
+  const int grid_w = columns * small_w, grid_h = rows * small_h;
+  std::vector<Viewport> out(cells.size());
+  if (wide) {
+    const int pad = std::max(0, (area.width - big.width - grid_w) / 3);
+    out[0] = {area.x + pad, area.y + (area.height - big.height) / 2, big.width, big.height};
+    const int gx = out[0].x + big.width + pad, gy = area.y + (area.height - grid_h) / 2;
+    for (int i = 0; i < count; ++i)
+      out[static_cast<std::size_t>(i) + 1] = {gx + (i % columns) * small_w, gy + (i / columns) * small_h, small_w, small_h};
+  } else {
+    // Tall: an incomplete last row of the grid is centred under the others.
+    const int pad = std::max(0, (area.height - big.height - grid_h) / 3);
+    out[0] = {area.x + (area.width - big.width) / 2, area.y + pad, big.width, big.height};
+    const int gx = area.x + (area.width - grid_w) / 2, gy = out[0].y + big.height + pad;
+    for (int i = 0; i < count; ++i) {
+      const int in_row = std::min(columns, count - (i / columns) * columns);
+      out[static_cast<std::size_t>(i) + 1] = {gx + (columns - in_row) * small_w / 2 + (i % columns) * small_w,
+                                              gy + (i / columns) * small_h, small_w, small_h};
+    }
+  }
+  return out;
+}
+
+std::vector<Viewport> arrangeIn(const Layout& layout, const Viewport& area, const Style& style, double aspect) {
+  const int count = static_cast<int>(layout.panels.size());
+  if (layout.arrangement == Layout::Arrangement::Grid || count <= 1) return gridCells(area, count, layout.columns);
+  std::vector<Viewport> best;
+  double best_score = -2;
+  if (layout.arrangement == Layout::Arrangement::Auto)
+    for (int c = 1; c <= count; ++c) {
+      auto cells = gridCells(area, count, c);
+      const double score = arrangementScore(cells, style, aspect);
+      if (score > best_score) best_score = score, best = std::move(cells);
+    }
+  // A focus arrangement must do clearly better than the best grid (5%) to be chosen by auto.
+  const double grid_score = layout.arrangement == Layout::Arrangement::Auto ? best_score * 1.05 : -2;
+  std::vector<Viewport> best_focus;
+  double best_focus_score = -2;
+  for (int c = 1; c < count; ++c)
+    for (double split = 0.34; split <= 0.86; split += 0.02) {
+      auto cells = focusCells(area, count, c, split);
+      const double score = arrangementScore(cells, style, aspect);
+      if (score > best_focus_score) best_focus_score = score, best_focus = std::move(cells);
+    }
+  if (layout.arrangement == Layout::Arrangement::Focus || best_focus_score > grid_score)
+    return packFocus(best_focus, area, style, aspect);
+  return best;
+}
 
 class SceneBuilder {
  public:
@@ -56,262 +177,186 @@ class SceneBuilder {
     scene_.clear();
     scene_.width = width;
     scene_.height = height;
-    const int columns = std::max(1, layout_.columns);
-    const int count = static_cast<int>(layout_.panels.size());
-    const int rows = std::max(1, (count + columns - 1) / columns);
-    const int banner = layout_.overlay ? std::clamp(height / 22, 16, 56) : 0;
+    style_ = styleForFont(frameFont(width, height));
+    const int banner = bannerHeight(layout_, style_.font_px);
     if (layout_.overlay) addBanner(width, banner);
-    const int grid_h = height - banner;
-    densityMax_ = std::max(maxOf(snap_.p_hat), maxOf(snap_.p_star));
-    for (int i = 0; i < count; ++i) {
-      const int r = i / columns, c = i % columns;
-      Viewport cell{c * width / columns, banner + r * grid_h / rows, 0, 0};
-      cell.width = (c + 1) * width / columns - cell.x;
-      cell.height = banner + (r + 1) * grid_h / rows - cell.y;
-      addPanel(layout_.panels[static_cast<std::size_t>(i)], cell);
-    }
+    density_max_ = layout_.scales.density_max_per_m2 > 0 ? layout_.scales.density_max_per_m2
+                                                         : std::max(maxOf(snap_.p_hat), maxOf(snap_.p_star));
+    speed_max_ = layout_.scales.speed_max_m_per_s > 0 ? layout_.scales.speed_max_m_per_s : maxTargetSpeed(snap_);
+    arrow_speed_ = layout_.scales.arrow_speed_m_per_s > 0 ? layout_.scales.arrow_speed_m_per_s
+                                                          : arrowReferenceSpeed(snap_.vx, snap_.vy) / 0.9;
+    const std::vector<Viewport> cells = arrangePanels(layout_, width, height, snap_.arena_width_m / snap_.arena_height_m);
+    for (std::size_t i = 0; i < cells.size(); ++i) addPanel(layout_.panels[i], cells[i]);
   }
 
  private:
   static double maxOf(const GridField& g) { return g.size() ? g.maxCoeff() : 0.0; }
 
-  void text(float x, float y, float size, TextItem::Align align, std::string s, Rgb color = kInk) {
-    TextItem& t = scene_.texts.emplace_back();
-    t.x = x;
-    t.y = y;
-    t.size_px = size;
-    t.align = align;
-    t.color = color;
-    t.text = std::move(s);
-  }
-
-  void line(float x0, float y0, float x1, float y1, float w, Rgb color) {
-    const float dx = x1 - x0, dy = y1 - y0, len = std::hypot(dx, dy);
-    if (len <= 0) return;
-    const float nx = -dy / len * w * 0.5f, ny = dx / len * w * 0.5f;
-    scene_.triangles.push_back({{x0 + nx, x1 + nx, x1 - nx}, {y0 + ny, y1 + ny, y1 - ny}, color});
-    scene_.triangles.push_back({{x0 + nx, x1 - nx, x0 - nx}, {y0 + ny, y1 - ny, y0 - ny}, color});
-  }
-
-  void frame(const Viewport& v, float w, Rgb color) {
-    // Drawn just outside the viewport so the frame never covers data.
-    const float x0 = v.x - w * 0.5f, y0 = v.y - w * 0.5f;
-    const float x1 = v.x + v.width + w * 0.5f, y1 = v.y + v.height + w * 0.5f;
-    line(x0 - w * 0.5f, y0, x1 + w * 0.5f, y0, w, color);
-    line(x0 - w * 0.5f, y1, x1 + w * 0.5f, y1, w, color);
-    line(x0, y0, x0, y1, w, color);
-    line(x1, y0, x1, y1, w, color);
-  }
-
   void addBanner(int width, int banner) {
     scene_.rects.push_back({{0, 0, width, banner}, kBanner});
-    const float size = banner * 0.55f;
-    text(banner * 0.4f, banner * 0.5f, size, TextItem::Align::Left,
-         "t = " + format("%.2f s", snap_.time_s) + "      L2 error ||p_hat - p*|| = " +
-             format("%.4g", snap_.l2_error) + "      N = " + std::to_string(snap_.positions_m.rows()));
+    scene_.addText(banner * 0.4f, banner * 0.5f, style_.font_px, TextItem::Align::Left,
+                   "t = " + formatValue("%.2f s", snap_.time_s) + "      L2 error \u2016p\u0302 \u2212 p*\u2016 = " +
+                       formatValue("%.4g", snap_.l2_error) + " 1/m      N = " + std::to_string(snap_.positions_m.rows()),
+                   kInk);
   }
 
   void addPanel(Panel panel, const Viewport& cell) {
-    Geometry g;
-    g.unit = static_cast<float>(std::min(cell.width, cell.height));
-    g.title_px = std::max(11.0f, g.unit * 0.05f);
-    g.label_px = std::max(9.0f, g.unit * 0.036f);
-    g.line_px = std::max(1.0f, g.unit * 0.003f);
-    const int pad = static_cast<int>(std::max(4.0f, g.unit * 0.03f));
-    const int title_h = static_cast<int>(g.title_px * 1.6f), caption_h = static_cast<int>(g.label_px * 1.8f);
-    const int bar_total = static_cast<int>(g.unit * 0.17f);  // colour bar + its numbers, all panels alike
-
-    // Largest rectangle with the arena's aspect ratio, centred in what the title/caption/bar leave.
-    const int avail_w = cell.width - 2 * pad - bar_total, avail_h = cell.height - title_h - caption_h - 2 * pad;
-    const double aw = std::max(snap_.arena_width_m, 1e-12), ah = std::max(snap_.arena_height_m, 1e-12);
-    const double scale = std::max(0.0, std::min(avail_w / aw, avail_h / ah));
-    ArenaMap map;
-    map.scale = scale;
-    map.plot.width = static_cast<int>(std::lround(aw * scale));
-    map.plot.height = static_cast<int>(std::lround(ah * scale));
-    map.plot.x = cell.x + pad + (avail_w - map.plot.width) / 2;
-    map.plot.y = cell.y + title_h + pad + (avail_h - map.plot.height) / 2;
-
+    const Margins m = cellMargins(style_);
+    const ArenaMap map = fitArena(plotArea(cell, m), snap_.arena_width_m, snap_.arena_height_m);
     PanelView& view = scene_.panels.emplace_back();
     view.panel = panel;
     view.cell = cell;
     view.plot = map.plot;
-    view.meters_to_px = scale;
+    view.meters_to_px = map.scale;
 
-    static constexpr const char* kTitles[] = {"Swarm", "Estimated density p_hat", "Target density p*",
-                                              "Velocity field v", "Robot's own estimate"};
+    static constexpr const char* kTitles[] = {"Swarm", "Estimate p\u0302", "Target p*", "Field v",
+                                              "Robot's own estimate"};
     const std::string title = panel == Panel::Local && snap_.local_robot >= 0
                                   ? "Robot " + std::to_string(snap_.local_robot) + "'s own estimate"
                                   : kTitles[static_cast<int>(panel)];
+    const float centre_x = map.plot.x + map.plot.width * 0.5f;
     // Title right above the plot (not at the cell's top) so it stays with its panel in tall cells.
-    text(cell.x + cell.width * 0.5f, map.plot.y - pad * 0.5f - title_h * 0.45f, g.title_px,
-         TextItem::Align::Center, title);
-    const float caption_y = static_cast<float>(map.plot.y + map.plot.height + pad * 0.5 + caption_h * 0.5);
-    const float caption_x = map.plot.x + map.plot.width * 0.5f;
+    scene_.addText(centre_x, map.plot.y - style_.title_px * 0.85f, style_.title_px, TextItem::Align::Center, title, kInk);
+    const float caption_y = map.plot.y + map.plot.height + style_.font_px * 2.45f;
+    const Viewport bar{map.plot.x + map.plot.width + static_cast<int>(style_.font_px * 0.6f), map.plot.y,
+                       static_cast<int>(std::max(6.0f, style_.font_px * 0.8f)), map.plot.height};
 
     std::string caption;
     switch (panel) {
-      case Panel::Swarm: caption = addSwarm(map, g); break;
-      case Panel::Density: caption = addHeatMap(snap_.p_hat, map, g, view); break;
-      case Panel::Target: caption = addHeatMap(snap_.p_star, map, g, view); break;
-      case Panel::Field: caption = addField(map, g, view); break;
-      case Panel::Local: caption = addHeatMap(snap_.local_estimate, map, g, view); break;
+      case Panel::Swarm: {
+        addSwarm(scene_, snap_, map, style_, layout_.coloring, speed_max_);
+        const bool by_speed = layout_.coloring == Layout::RobotColoring::Speed &&
+                              snap_.velocity_targets_m_per_s.rows() == snap_.positions_m.rows() && speed_max_ > 0;
+        if (by_speed) colorBar(bar, speed_max_, "|v target| (m/s)", &speedColor);
+        caption = "N = " + std::to_string(snap_.positions_m.rows()) + (by_speed ? ", colour = |velocity target|" : "");
+        break;
+      }
+      case Panel::Density: caption = heat(snap_.p_hat, map, bar, view); break;
+      case Panel::Target: caption = heat(snap_.p_star, map, bar, view); break;
+      case Panel::Local: caption = heat(snap_.local_estimate, map, bar, view); break;
+      case Panel::Field: {
+        scene_.rects.push_back({map.plot, kPlotBackground});
+        addObstacles(scene_, snap_, map, style_);
+        view.has_data = addArrows(scene_, snap_, map, style_, arrow_speed_);
+        if (view.has_data) {
+          const double step_m = arrowStep_m(static_cast<int>(snap_.vx.cols()), static_cast<int>(snap_.vx.rows()),
+                                            snap_.arena_width_m, snap_.arena_height_m);
+          addArrowLegend(scene_, static_cast<float>(bar.x), map.plot.y + style_.font_px * 0.8f,
+                         static_cast<float>(step_m * map.scale), formatValue("%.3g m/s", arrow_speed_), style_);
+          caption = "arrow step " + formatValue("%.3g m", step_m) + " = " + formatValue("%.3g m/s", arrow_speed_) +
+                    " (cap 1.3 steps)";
+        }
+        break;
+      }
     }
     if (!view.has_data) {
       scene_.rects.push_back({map.plot, kNoDataColor});
-      text(caption_x, map.plot.y + map.plot.height * 0.5f, g.title_px, TextItem::Align::Center, "no data",
-           Rgb{120, 120, 120});
+      scene_.addText(centre_x, map.plot.y + map.plot.height * 0.5f, style_.title_px, TextItem::Align::Center, "no data",
+                     Rgb{120, 120, 120});
     }
-    frame(map.plot, g.line_px * 1.5f, kBorder);
-    if (!caption.empty()) text(caption_x, caption_y, g.label_px, TextItem::Align::Center, std::move(caption));
+    scene_.addFrame(map.plot, style_.line_px * 1.5f, kBorder);
+    addArenaTicks(scene_, map, style_, true, true);
+    if (!caption.empty()) scene_.addText(centre_x, caption_y, style_.font_px, TextItem::Align::Center, caption, kInk);
   }
 
-  // Vertical colour bar right of the plot, 0 at the bottom, with nice numbered ticks.
-  void addColorBar(const ArenaMap& map, const Geometry& g, double vmax, const std::string& unit,
-                   Rgb (*colormap)(double)) {
-    const int gap = static_cast<int>(g.unit * 0.025f), bar_w = static_cast<int>(std::max(6.0f, g.unit * 0.035f));
-    HeatMap& bar = scene_.heat_maps.emplace_back();
-    bar.rect = {map.plot.x + map.plot.width + gap, map.plot.y, bar_w, map.plot.height};
-    bar.nx = 1;
-    bar.ny = 128;
-    bar.cells.resize(128);
-    for (int i = 0; i < 128; ++i) bar.cells[static_cast<std::size_t>(i)] = colormap(1.0 - (i + 0.5) / 128.0);
-    frame(bar.rect, g.line_px, kBorder);
-    const float x_tick = static_cast<float>(bar.rect.x + bar_w);
-    for (double t : niceTicks(0, vmax)) {
-      const float y = static_cast<float>(bar.rect.y + bar.rect.height * (1.0 - t / vmax));
-      line(x_tick, y, x_tick + g.unit * 0.012f, y, g.line_px, kBorder);
-      text(x_tick + g.unit * 0.02f, y, g.label_px, TextItem::Align::Left, format("%.3g", t));
-    }
-    text(bar.rect.x + bar_w * 0.5f, bar.rect.y - g.label_px * 0.8f, g.label_px, TextItem::Align::Center, unit);
-  }
-
-  std::string addSwarm(const ArenaMap& map, const Geometry& g) {
-    scene_.rects.push_back({map.plot, kPlotBackground});
-    for (const auto& o : snap_.obstacles) {
-      if (o.is_circle) {
-        scene_.discs.push_back({map.x(o.center_m.x()), map.y(o.center_m.y()),
-                                static_cast<float>(o.radius_m * map.scale), kObstacle});
-      } else {
-        for (std::size_t k = 1; k + 1 < o.vertices_m.size(); ++k) {  // convex: a fan is exact
-          const Vec2 &a = o.vertices_m[0], &b = o.vertices_m[k], &c = o.vertices_m[k + 1];
-          scene_.triangles.push_back({{map.x(a.x()), map.x(b.x()), map.x(c.x())},
-                                      {map.y(a.y()), map.y(b.y()), map.y(c.y())}, kObstacle});
-        }
-      }
-    }
-    const Eigen::Index n = snap_.positions_m.rows();
-    // The communication graph under the robots, thin and pale so the swarm stays readable.
-    const float link_w = std::max(0.5f, g.line_px * 0.6f);
-    for (const auto& [a, b] : snap_.links)
-      if (a >= 0 && b >= 0 && a < n && b < n)
-        line(map.x(snap_.positions_m(a, 0)), map.y(snap_.positions_m(a, 1)), map.x(snap_.positions_m(b, 0)),
-             map.y(snap_.positions_m(b, 1)), link_w, kLink);
-    const bool by_speed = layout_.coloring == Layout::RobotColoring::Speed &&
-                          snap_.velocity_targets_m_per_s.rows() == n && n > 0;
-    double vmax = 0;
-    if (by_speed) vmax = snap_.velocity_targets_m_per_s.rowwise().norm().maxCoeff();
-    const double default_radius = 0.005;
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const double r_m = i < snap_.radii_m.size() ? snap_.radii_m[i] : default_radius;
-      Rgb color = paletteColor(static_cast<std::size_t>(i));
-      if (layout_.coloring == Layout::RobotColoring::Speed)
-        color = speedColor(by_speed && vmax > 0 ? snap_.velocity_targets_m_per_s.row(i).norm() / vmax : 0.0);
-      // To scale, but never thinner than ~1.5 px so every robot stays visible.
-      scene_.discs.push_back({map.x(snap_.positions_m(i, 0)), map.y(snap_.positions_m(i, 1)),
-                              std::max(0.75f, static_cast<float>(r_m * map.scale)), color});
-    }
-    if (snap_.local_robot >= 0 && snap_.local_robot < n) {  // the robot whose estimate the local panel shows
-      const double r_m = snap_.local_robot < snap_.radii_m.size() ? snap_.radii_m[snap_.local_robot] : default_radius;
-      scene_.discs.push_back({map.x(snap_.positions_m(snap_.local_robot, 0)), map.y(snap_.positions_m(snap_.local_robot, 1)),
-                              std::max(4.0f, static_cast<float>(3 * r_m * map.scale)), kChosen});
-    }
-    if (by_speed && vmax > 0) addColorBar(map, g, vmax, "m/s", &speedColor);
-    return "N = " + std::to_string(n) + (by_speed ? ", colour = |velocity target|" : "");
-  }
-
-  std::string addHeatMap(const GridField& field, const ArenaMap& map, const Geometry& g, PanelView& view) {
-    if (field.size() == 0 || !(densityMax_ > 0)) {
+  std::string heat(const GridField& field, const ArenaMap& map, const Viewport& bar, PanelView& view) {
+    if (field.size() == 0 || !(density_max_ > 0)) {
       view.has_data = false;
       return "";
     }
-    HeatMap& hm = scene_.heat_maps.emplace_back();
-    hm.rect = map.plot;
-    hm.nx = static_cast<int>(field.cols());
-    hm.ny = static_cast<int>(field.rows());
-    hm.cells.resize(static_cast<std::size_t>(hm.nx) * static_cast<std::size_t>(hm.ny));
-    for (int r = 0; r < hm.ny; ++r)  // screen row r shows grid row ny-1-r: y points up
-      for (int c = 0; c < hm.nx; ++c)
-        hm.cells[static_cast<std::size_t>(r) * hm.nx + c] = viridis(field(hm.ny - 1 - r, c) / densityMax_);
-    addColorBar(map, g, densityMax_, "1/m^2", &viridis);
-    return "max " + format("%.3g", field.maxCoeff()) + " 1/m^2 (shared scale)";
+    addHeatMap(scene_, field, map, density_max_);
+    addObstacles(scene_, snap_, map, style_);
+    colorBar(bar, density_max_, "density (1/m\u00b2)", &viridis);
+    return "max " + formatValue("%.3g", field.maxCoeff()) + " 1/m\u00b2 (shared scale)";
   }
 
-  std::string addField(const ArenaMap& map, const Geometry& g, PanelView& view) {
-    const GridField &vx = snap_.vx, &vy = snap_.vy;
-    if (vx.size() == 0 || vx.rows() != vy.rows() || vx.cols() != vy.cols()) {
-      view.has_data = false;
-      return "";
-    }
-    scene_.rects.push_back({map.plot, kPlotBackground});
-    const int nx = static_cast<int>(vx.cols()), ny = static_cast<int>(vx.rows());
-    // About 20 arrows across, at cell centres of a subsampled grid.
-    const int stride = std::max(1, (std::max(nx, ny) + 19) / 20);
-    const double cw = snap_.arena_width_m / nx, ch = snap_.arena_height_m / ny;
-    const double step_m = stride * std::min(cw, ch);
-    thread_local std::vector<double> speeds_;  // reused across frames
-    speeds_.clear();
-    for (int r = stride / 2; r < ny; r += stride)
-      for (int c = stride / 2; c < nx; c += stride) speeds_.push_back(std::hypot(vx(r, c), vy(r, c)));
-    // Scale from the 95th percentile: a few huge speeds where p_hat ~ 0 would otherwise flatten the rest.
-    auto p95 = speeds_.begin() + static_cast<std::ptrdiff_t>(0.95 * static_cast<double>(speeds_.size() - 1));
-    std::nth_element(speeds_.begin(), p95, speeds_.end());
-    const double vref = *p95 > 0 ? *p95 : 1.0;
-    const double m_per_speed = 0.9 * step_m / vref, cap_m = 1.3 * step_m;
-    const float w = std::max(1.0f, g.unit * 0.004f);
-    for (int r = stride / 2; r < ny; r += stride)
-      for (int c = stride / 2; c < nx; c += stride) {
-        const double speed = std::hypot(vx(r, c), vy(r, c));
-        const double len_m = std::min(speed * m_per_speed, cap_m);
-        const double xm = (c + 0.5) * cw, ym = (r + 0.5) * ch;
-        const float x0 = map.x(xm), y0 = map.y(ym);
-        const float ux = static_cast<float>(vx(r, c) / speed), uy = static_cast<float>(-vy(r, c) / speed);
-        // Shortened where it would leave the arena, so arrows never cross the frame.
-        float len = static_cast<float>(len_m * map.scale);
-        const float px0 = static_cast<float>(map.plot.x), px1 = static_cast<float>(map.plot.x + map.plot.width);
-        const float py0 = static_cast<float>(map.plot.y), py1 = static_cast<float>(map.plot.y + map.plot.height);
-        if (ux > 0) len = std::min(len, (px1 - x0) / ux);
-        if (ux < 0) len = std::min(len, (px0 - x0) / ux);
-        if (uy > 0) len = std::min(len, (py1 - y0) / uy);
-        if (uy < 0) len = std::min(len, (py0 - y0) / uy);
-        if (len < 1.0f) continue;
-        const float head = std::min(len * 0.4f, static_cast<float>(step_m * map.scale * 0.35));
-        const float x1 = x0 + ux * len, y1 = y0 + uy * len;
-        line(x0, y0, x1 - ux * head * 0.8f, y1 - uy * head * 0.8f, w, kArrow);
-        const float hw = head * 0.35f;
-        scene_.triangles.push_back({{x1, x1 - ux * head - uy * hw, x1 - ux * head + uy * hw},
-                                    {y1, y1 - uy * head + ux * hw, y1 - uy * head - ux * hw}, kArrow});
-      }
-    return "arrows: " + format("%.3g m", step_m) + " step = " + format("%.3g m/s", vref / 0.9) + " (cap 1.3)";
+  // The bar with its unit written along it, right of the numbers.
+  void colorBar(const Viewport& bar, double vmax, const std::string& unit, Rgb (*colormap)(double)) {
+    addColorBar(scene_, bar, vmax, "", colormap, style_);
+    scene_.addText(static_cast<float>(bar.x + bar.width) + style_.font_px * 3.4f, bar.y + bar.height * 0.5f,
+                   style_.font_px, TextItem::Align::Center, unit, kInk, 90);
   }
-
-  static Rgb speedColor(double t) { return viridis(0.9 * t); }  // skips the palest yellow on white
 
   const Snapshot& snap_;
   const Layout& layout_;
   Scene& scene_;
-  double densityMax_ = 0;
+  Style style_;
+  double density_max_ = 0, speed_max_ = 0, arrow_speed_ = 0;
 };
 
 }  // namespace
+
+std::vector<Viewport> arrangePanels(const Layout& layout, int width_px, int height_px, double arena_aspect) {
+  const Style style = styleForFont(frameFont(width_px, height_px));
+  const int banner = bannerHeight(layout, style.font_px);
+  const double aspect = std::isfinite(arena_aspect) && arena_aspect > 0 ? arena_aspect : 1.0;
+  return arrangeIn(layout, Viewport{0, banner, width_px, height_px - banner}, style, aspect);
+}
 
 void Scene::clear() {
   panels.clear();
   rects.clear();
   heat_maps.clear();
+  bands.clear();
+  band_samples.clear();
   triangles.clear();
+  polygons.clear();
+  polygon_points.clear();
+  polylines.clear();
+  points.clear();
   discs.clear();
+  markers.clear();
   texts.clear();
+}
+
+void Scene::addLine(float x0, float y0, float x1, float y1, float width, Rgb color, float dash_px, float gap_px) {
+  beginPolyline(width, color, dash_px, gap_px);
+  addPoint(x0, y0);
+  addPoint(x1, y1);
+}
+
+Polyline& Scene::beginPolyline(float width, Rgb color, float dash_px, float gap_px) {
+  Polyline& line = polylines.emplace_back();
+  line.first = static_cast<int>(points.size() / 2);
+  line.count = 0;
+  line.width = width;
+  line.color = color;
+  line.dash_px = dash_px;
+  line.gap_px = gap_px;
+  return line;
+}
+
+void Scene::addPoint(float x, float y) {
+  points.push_back(x);
+  points.push_back(y);
+  ++polylines.back().count;
+}
+
+void Scene::addPolygon(const float* xy, int count, Rgb color) {
+  polygons.push_back({static_cast<int>(polygon_points.size() / 2), count, color});
+  polygon_points.insert(polygon_points.end(), xy, xy + 2 * count);
+}
+
+void Scene::addText(float x, float y, float size_px, TextItem::Align align, std::string text, Rgb color, int rotation_deg) {
+  TextItem& t = texts.emplace_back();
+  t.x = x;
+  t.y = y;
+  t.size_px = size_px;
+  t.align = align;
+  t.color = color;
+  t.text = std::move(text);
+  t.rotation_deg = rotation_deg;
+}
+
+void Scene::addFrame(const Viewport& v, float w, Rgb color) {
+  const float x0 = v.x - w * 0.5f, y0 = v.y - w * 0.5f;
+  const float x1 = v.x + v.width + w * 0.5f, y1 = v.y + v.height + w * 0.5f;
+  beginPolyline(w, color);
+  addPoint(x0, y0);
+  addPoint(x1, y0);
+  addPoint(x1, y1);
+  addPoint(x0, y1);
+  addPoint(x0, y0);
 }
 
 Rgb viridis(double t) {

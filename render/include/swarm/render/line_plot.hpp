@@ -1,5 +1,6 @@
 // Several curves on one chart (log or linear y), each with an optional shaded band and a legend
-// entry. Software-drawn like the error plot; used by the batch tools (robustness compare.png).
+// entry right of the plot (never over the data); curves differ in colour, dash pattern and marker,
+// so they stay distinguishable in grey print. Used by the batch tools (robustness compare.png).
 #pragma once
 
 #include <string>
@@ -16,16 +17,26 @@ struct PlotSeries {
   std::vector<double> y_low, y_high;  // optional band (both empty, or both the size of x)
   bool has_color = false;        // false: the next colour of a 10-colour palette
   Rgb color;
+  bool has_style = false;        // false: the next dash pattern and marker (solid + circle, dashed + square, ...)
+  float dash_px = 0, gap_px = 0;  // dashes (both > 0) when has_style
+  bool markers = true;           // markers along the curve (about 10), shaped by the series' style
+  MarkerShape marker = MarkerShape::Circle;
 };
 
 struct LinePlotOptions {
   std::string title, x_label = "x", y_label = "y";
   bool log_y = true;
+  std::vector<double> switch_times;  // vertical dashed lines (target switches)
   int width_px = 1280, height_px = 720;
 };
 
 // Throws InputError for mismatched sizes or a size below 200x150.
+Scene linePlotScene(const std::vector<PlotSeries>& series, const LinePlotOptions& options);
 Image drawLinePlot(const std::vector<PlotSeries>& series, const LinePlotOptions& options);
+// Writes path (PNG) and the same chart as SVG beside it (path with .svg for .png).
 void writeLinePlot(const std::string& path, const std::vector<PlotSeries>& series, const LinePlotOptions& options);
+
+// "dir/name.png" -> "dir/name.svg" (any other name gets ".svg" appended).
+std::string svgPathFor(const std::string& png_path);
 
 }  // namespace swarm::render

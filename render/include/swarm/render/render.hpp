@@ -8,3 +8,4 @@
 #include "swarm/render/renderer.hpp"
 #include "swarm/render/scene.hpp"
 #include "swarm/render/snapshot.hpp"
+#include "swarm/render/svg.hpp"

@@ -1,4 +1,6 @@
-// Plain-data description of one frame, in pixels; built without GL so it can be tested directly.
+// Plain-data description of one picture, in pixels: a display list built without GL so it can be
+// tested directly, and drawn by three backends alike: the GL renderer (frames, renderer.hpp), the
+// CPU rasteriser (plots and figures, rasterizeScene) and the SVG writer (svg.hpp).
 // Pixel coordinates: x right, y DOWN, origin at the top-left corner of the image (like Image rows).
 #pragma once
 
@@ -53,31 +55,92 @@ struct Triangle {
   Rgb color;
 };
 
-struct TextItem {
-  float x = 0, y = 0;  // anchor point, pixels
-  float size_px = 12;  // pixel height of the font
-  enum class Align { Left, Center, Right } align = Align::Left;
+// A filled convex polygon (obstacles): vertices polygon_points[first .. first + count) (x, y pairs),
+// drawn with the triangles; one shape, so no seams between its pieces in any backend.
+struct ConvexPolygon {
+  int first = 0, count = 0;
   Rgb color;
-  std::string text;
 };
 
-// Drawn in this order: rects, heat maps, triangles (lines, arrows, polygons), discs, text.
+// A line through points[first .. first + count) of Scene::points (x, y pairs), round joins.
+struct Polyline {
+  int first = 0, count = 0;
+  float width = 1;
+  Rgb color;
+  float dash_px = 0, gap_px = 0;  // dashed when both > 0
+};
+
+// A translucent area between two curves over x (an x-monotone shape: a min..max band of a plot):
+// samples band_samples[first .. first + count) of (x, y_low, y_high).
+struct Band {
+  int first = 0, count = 0;
+  Rgb color;
+  float alpha = 0.16f;
+};
+
+enum class MarkerShape { Circle, Square, TriangleUp, Diamond, TriangleDown };
+
+// A plot marker (curves told apart without colour), centred at (cx, cy), size = its width.
+struct Marker {
+  float cx = 0, cy = 0, size = 6;
+  MarkerShape shape = MarkerShape::Circle;
+  Rgb color;
+};
+
+struct TextItem {
+  float x = 0, y = 0;  // anchor point, pixels
+  float size_px = 12;  // pixel height of the font (ascent to descent)
+  enum class Align { Left, Center, Right } align = Align::Left;
+  Rgb color;
+  std::string text;   // UTF-8
+  // 0, or 90: the text reads bottom to top (a y-axis label); (x, y) is then the anchor on the
+  // rotated baseline's middle line, and Align runs along the text (Left = starts at y, going up).
+  int rotation_deg = 0;
+};
+
+// Drawn in this order: rects, heat maps, bands, triangles and polygons, polylines, discs, markers, text.
 struct Scene {
   int width = 0, height = 0;
   Rgb background{255, 255, 255};
   std::vector<PanelView> panels;
   std::vector<FilledRect> rects;
   std::vector<HeatMap> heat_maps;
+  std::vector<Band> bands;
+  std::vector<float> band_samples;
   std::vector<Triangle> triangles;
+  std::vector<ConvexPolygon> polygons;
+  std::vector<float> polygon_points;
+  std::vector<Polyline> polylines;
+  std::vector<float> points;
   std::vector<Disc> discs;
+  std::vector<Marker> markers;
   std::vector<TextItem> texts;
 
   void clear();  // keeps capacity, so a reused Scene does not reallocate per frame
+
+  // Builders.
+  void addLine(float x0, float y0, float x1, float y1, float width, Rgb color, float dash_px = 0, float gap_px = 0);
+  // Starts a polyline; append its points with addPoint.
+  Polyline& beginPolyline(float width, Rgb color, float dash_px = 0, float gap_px = 0);
+  void addPoint(float x, float y);
+  void addPolygon(const float* xy, int count, Rgb color);
+  void addText(float x, float y, float size_px, TextItem::Align align, std::string text, Rgb color,
+               int rotation_deg = 0);
+  // A rectangle's outline, drawn just outside it so that it never covers what it frames.
+  void addFrame(const Viewport& v, float width, Rgb color);
 };
 
 Scene buildScene(const Snapshot& snapshot, const Layout& layout, int width_px, int height_px);
 // Same, into an existing scene (reuses its buffers).
 void buildScene(const Snapshot& snapshot, const Layout& layout, int width_px, int height_px, Scene& out);
+
+// The cells (pixels) the panels of `layout` take in a frame of this size: the grid as given, or for
+// auto and focus layouts the arrangement chosen for the frame's aspect ratio (layout.hpp).
+std::vector<Viewport> arrangePanels(const Layout& layout, int width_px, int height_px, double arena_aspect);
+
+// Draws a scene on the CPU (no GL): anti-aliased lines, triangles and discs, text. out is resized.
+void rasterizeScene(const Scene& scene, Image& out);
+Image rasterizeScene(const Scene& scene);
 
 // Colour maps (exposed for tests and legends).
 Rgb viridis(double t);                 // t in [0, 1], clamped
