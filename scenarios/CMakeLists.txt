@@ -1,3 +1,12 @@
+# The version every executable reports (--version) and every summary.json records: the project's
+# and the git commit, refreshed at each build (cmake/version.cmake).
+set(SWARM_VERSION_HEADER ${CMAKE_BINARY_DIR}/generated/swarm_version_info.hpp)
+add_custom_target(swarm_version
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUTPUT=${SWARM_VERSION_HEADER}
+          -DVERSION=${PROJECT_VERSION} -P ${PROJECT_SOURCE_DIR}/cmake/version.cmake
+  BYPRODUCTS ${SWARM_VERSION_HEADER}
+  COMMENT "swarmfield version header")
+
 # The scenario library composes engine, control and render; nothing depends on it but the
 # executables and their tests.
 add_library(swarm_scenario
@@ -10,7 +19,11 @@ add_library(swarm_scenario
   run.cpp
   suite.cpp
   builtin_parts.cpp
+  version.cpp
 )
+add_dependencies(swarm_scenario swarm_version)
+set_source_files_properties(version.cpp PROPERTIES OBJECT_DEPENDS ${SWARM_VERSION_HEADER})
+target_include_directories(swarm_scenario PRIVATE ${CMAKE_BINARY_DIR}/generated)
 # The built-in parts, one file each (scenarios/parts/), registered in builtin_parts.cpp: a new part
 # is its file plus one line there.
 file(GLOB swarm_parts CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/parts/*.cpp)
@@ -32,6 +45,9 @@ endforeach()
 
 add_executable(engine_demo apps/engine_demo.cpp)
 target_link_libraries(engine_demo PRIVATE swarm_engine swarm_control swarm_warnings)
+add_dependencies(engine_demo swarm_version)
+target_include_directories(engine_demo PRIVATE ${CMAKE_BINARY_DIR}/generated)
+set_source_files_properties(apps/engine_demo.cpp PROPERTIES OBJECT_DEPENDS ${SWARM_VERSION_HEADER})
 
 # Batches of runs (issue 5): child processes of a scenario executable, a local job pool, results
 # read back from the runs' files. `sweep` can also spread its runs over MPI ranks.

@@ -5,6 +5,7 @@
 #include <swarm/scenario/recorder.hpp>
 #include <swarm/scenario/registry.hpp>
 #include <swarm/scenario/suite.hpp>
+#include <swarm/scenario/version.hpp>
 
 #include <chrono>
 #include <cmath>
@@ -28,6 +29,7 @@ std::string helpText(const ScenarioDefinition& definition) {
       << "  --set KEY=VALUE   set any parameter (applied last)\n"
       << "  --print-config    print the resolved configuration as TOML and exit\n"
       << "  --list-parameters every parameter and part name, one per line (for sweeps)\n"
+      << "  --version         the swarmfield version and git commit\n"
       << "  --help            this text\n\nparameters:\n";
   ScenarioConfig defaults;
   defaults.scenario = definition.name;
@@ -96,6 +98,11 @@ ParsedCommandLine parseCommandLine(const ScenarioDefinition& definition, int arg
     if (args[i] == "--help" || args[i] == "-h") {
       parsed.exit_now = true;
       parsed.printed = helpText(definition);
+      return parsed;
+    }
+    if (args[i] == "--version") {
+      parsed.exit_now = true;
+      parsed.printed = versionLine(definition.name) + "\n";
       return parsed;
     }
     if (args[i] == "--list-parameters") {  // for sweeps over programs with parts of their own

@@ -2,7 +2,7 @@
 // Prints, every simulated second: time, mean distance to the centre, touching contacts,
 // max penetration / radius, and the mean wall time per Box2D step.
 //
-//   engine_demo [--robots N] [--seconds S] [--radius-m R] [--arena-m L] [--sigma S] [--seed K]
+//   engine_demo [--robots N] [--seconds S] [--radius-m R] [--arena-m L] [--sigma S] [--seed K] [--version]
 //
 // The arena defaults to 1 m for N <= 1000 and grows as sqrt(N / 1000) beyond, so the disc area
 // fraction stays at the N = 1000 value (0.079 for 5 mm robots) and N = 10000 can be placed.
@@ -16,6 +16,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <string>
+
+#include "swarm_version_info.hpp"  // generated at build time (cmake/version.cmake)
 
 namespace {
 
@@ -121,6 +123,11 @@ int run(const Options& options) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  for (int i = 1; i < argc; ++i)
+    if (std::string(argv[i]) == "--version") {
+      std::printf("engine_demo (swarmfield %s, git %s)\n", SWARM_VERSION, SWARM_GIT_COMMIT);
+      return 0;
+    }
   try {
     return run(parseOptions(argc, argv));
   } catch (const swarm::InputError& e) {

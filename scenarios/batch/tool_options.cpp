@@ -1,5 +1,9 @@
 // The batch tools' own command lines, read with the parameter table's readers.
 #include <swarm/scenario/batch.hpp>
+#include <swarm/scenario/version.hpp>
+
+#include <cstdio>
+#include <cstdlib>
 
 #include <swarm/common/types.hpp>
 #include <swarm/scenario/config.hpp>
@@ -58,6 +62,11 @@ void parseToolOptions(int argc, const char* const* argv, const std::vector<ToolO
       *help = true;
       continue;
     }
+    if (arg == "--version") {  // like --help, it answers and nothing runs
+      const std::string program = argv[0];
+      std::printf("%s\n", versionLine(program.substr(program.find_last_of('/') + 1)).c_str());
+      std::exit(0);
+    }
     if (arg.rfind("--", 0) != 0) {
       if (positional == nullptr) throw InputError("unexpected argument '" + arg + "'; see --help");
       positional->push_back(arg);
@@ -94,7 +103,7 @@ std::string toolOptionsHelp(const std::vector<ToolOption>& options) {
     flag.resize(std::max<std::size_t>(flag.size() + 2, 22), ' ');
     text += flag + o.help + "\n";
   }
-  return text;
+  return text + "  --version           the swarmfield version and git commit\n";
 }
 
 }  // namespace swarm::scenario::batch

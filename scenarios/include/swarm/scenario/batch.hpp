@@ -166,7 +166,8 @@ ToolOption switchOption(std::string flag, std::string help, bool& target);
 ToolOption setOption(std::vector<Assignment>& target, std::vector<std::string> controlled,
                      std::function<std::string(const std::string&)> controlled_reason);
 
-// Parses argv[1..]: --flag V, --flag=V, switches, -h/--help (sets *help). Other words go to
+// Parses argv[1..]: --flag V, --flag=V, switches, -h/--help (sets *help), --version (prints the version
+// line and exits 0). Other words go to
 // *positional, or are an error when it is null. Throws InputError naming the flag, value and range.
 void parseToolOptions(int argc, const char* const* argv, const std::vector<ToolOption>& options,
                       std::vector<std::string>* positional, bool* help);
