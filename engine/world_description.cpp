@@ -229,6 +229,10 @@ void validateDescription(const WorldDescription& description) {
            "must be >= 1");
 }
 
+double signedDistanceToObstacle(const Obstacle& obstacle, const Vec2& point_m) {
+  return std::visit([&](const auto& shape) { return signedDistance(shape, point_m); }, obstacle);
+}
+
 bool isInsideObstacle(const Obstacle& obstacle, const Vec2& point_m, double margin_m) {
   const double distance_m =
       std::visit([&](const auto& shape) { return signedDistance(shape, point_m); }, obstacle);

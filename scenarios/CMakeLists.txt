@@ -19,6 +19,7 @@ add_library(swarm_scenario
   run.cpp
   suite.cpp
   builtin_parts.cpp
+  evaluation.cpp
   version.cpp
 )
 add_dependencies(swarm_scenario swarm_version)

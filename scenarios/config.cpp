@@ -4,6 +4,8 @@
 
 #include <swarm/common/files.hpp>
 #include <swarm/common/format.hpp>
+#include <swarm/render/layout.hpp>
+#include <swarm/render/plots.hpp>
 
 #include <algorithm>
 #include <cerrno>
@@ -310,6 +312,20 @@ std::deque<ParameterSpec> buildCoreParameterSpecs(const PartRegistry& registry) 
                       "water-filled into the other cells",
                       coreField(&C::feasible_target)));
 
+  section = "evaluation (metrics.csv and summary.json, independent of the estimator)";
+  add(switchParameter("evaluation-metrics",
+                      "compute sw2_m, region_*, l2_error_reference and the contacts by position at every sample "
+                      "(false: leave them out, contacts from Box2D's list)",
+                      coreField(&C::evaluation_metrics)));
+  add(numberParameter("reference-bandwidth", "m",
+                      "KDE bandwidth of l2_error_reference, the same for every controller; 0 = 0.045 m x sqrt(arena "
+                      "area / 1 m^2)", coreField(&C::reference_bandwidth_m), Range::nonNegative()));
+  add(integerParameter("sliced-directions", "", "directions of the sliced Wasserstein distance sw2_m",
+                       coreField(&C::sliced_directions), 2, 180));
+  add(numberParameter("region-mass", "",
+                      "the target region of region_robot_fraction: p*'s highest-density level set holding this much "
+                      "of its mass", coreField(&C::region_mass_fraction), Range{0, 1, true, false, false}));
+
   section = "Box2D engine (every Box2D plant)";
   add(integerParameter("substeps", "", "physics substeps per control period", coreField(&C::substeps), 1, 1000));
   add(numberParameter("friction", "", "Coulomb friction coefficient", coreField(&C::friction), Range::between(0, 10)));
@@ -345,8 +361,19 @@ std::deque<ParameterSpec> buildCoreParameterSpecs(const PartRegistry& registry) 
   };
   add(size);
 
-  add(textParameter("layout", "frame panels: swarm,density,target,field ('/' starts a row)", coreField(&C::layout),
-                    "comma-separated panels swarm, density, target, field", false));
+  ParameterSpec layout = textParameter(
+      "layout", "frame panels: auto (arranged to fill the frame), auto:PANELS, focus:PANELS, or rows like "
+      "swarm,density/target,field ('/' starts a row)", coreField(&C::layout),
+      "auto, auto:PANELS, focus:PANELS or PANELS[/PANELS...]; panels swarm, density, target, field, local", false);
+  layout.parse = [](C& c, const std::string& text) {
+    render::parseLayout(text);  // throws InputError naming the bad panel
+    c.layout = trim(text);
+  };
+  add(layout);
+  add(numberParameter("arrow-scale", "m/s",
+                      "field speed drawn one arrow step long in frames and the figure; 0 = the speed limit in frames "
+                      "(the first frame's field if unlimited), the run's median in the figure",
+                      coreField(&C::arrow_scale_m_per_s), Range::nonNegative()));
 
   ParameterSpec figure;
   figure.name = "figure-times";
@@ -372,6 +399,15 @@ std::deque<ParameterSpec> buildCoreParameterSpecs(const PartRegistry& registry) 
     return quoteToml(text);
   };
   add(figure);
+
+  ParameterSpec rows = textParameter("figure-rows", "rows of figure.png: swarm, density, target, field, error",
+                                     coreField(&C::figure_rows), "comma-separated rows swarm, density, target, field, error",
+                                     false);
+  rows.parse = [](C& c, const std::string& text) {
+    render::parseFigureRows(text);
+    c.figure_rows = trim(text);
+  };
+  add(rows);
 
   add(switchParameter("comm-graph-overlay", "draw the communication graph over the swarm panel (distributed estimators)",
                       coreField(&C::comm_graph_overlay)));

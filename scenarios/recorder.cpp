@@ -1,4 +1,5 @@
 #include <swarm/scenario/recorder.hpp>
+#include <swarm/scenario/version.hpp>
 
 #include <swarm/common/hash.hpp>
 #include <swarm/common/parallel.hpp>
@@ -78,12 +79,36 @@ std::vector<render::ObstacleOutline> obstacleOutlines(const engine::WorldDescrip
   return outlines;
 }
 
+// One set of scales for every frame of a video: the speed limit tops the speed colour bar and is
+// drawn one arrow step long (else the initial frame's own scales, kept); --arrow-scale sets the
+// arrows; the density bar reaches 1.2 x the initial peak of p* and p_hat.
+render::DisplayScales videoScales(const ScenarioConfig& config, const Simulation& simulation) {
+  const SimulationState& s = simulation.state();
+  const double limit = simulation.model().speed_limit_m_per_s;
+  const bool limited = std::isfinite(limit) && limit > 0.0;
+  render::DisplayScales scales;
+  const double initial_speed = s.velocity_targets_m_per_s.rows() > 0 ? s.velocity_targets_m_per_s.rowwise().norm().maxCoeff() : 0.0;
+  scales.speed_max_m_per_s = limited ? limit : initial_speed;
+  scales.arrow_speed_m_per_s = config.arrow_scale_m_per_s > 0.0 ? config.arrow_scale_m_per_s
+                               : limited                         ? limit
+                                                                 : render::fieldArrowSpeed(s.vx_m_per_s, s.vy_m_per_s);
+  scales.density_max_per_m2 = 1.2 * std::max(s.p_star.maxCoeff(), s.p_hat.maxCoeff());
+  return scales;
+}
+
 }  // namespace
 
 RunRecorder::RunRecorder(const ScenarioConfig& config, const Simulation& simulation, const std::string& dir)
     : config_(config), simulation_(simulation), dir_(dir) {
   metrics_ = CheckedFile(dir + "/metrics.csv");
   std::string header = "t,l2_error,mass,mean_speed,max_speed,mean_target_speed,limited_fraction,contacts,max_overlap";
+  // The estimator-independent metrics follow the common columns (which keep their places); the
+  // parts' own columns stay last.
+  if (config.evaluation_metrics) {
+    evaluation_ = std::make_unique<EvaluationMetrics>(simulation.model(), simulation.plant().traits().bodies);
+    for (const auto& column : EvaluationMetrics::columns()) header += "," + column;
+    evaluation_values_.assign(EvaluationMetrics::columns().size(), 0.0);
+  }
   for (const PartOutputs* part : simulation.outputParts())
     for (const auto& column : part->metricColumns()) {
       header += "," + column;
@@ -111,6 +136,7 @@ RunRecorder::RunRecorder(const ScenarioConfig& config, const Simulation& simulat
     options.height = config.frame_height_px;
     options.fps = config.fps;
     options.layout = render::parseLayout(config.layout);
+    options.layout.scales = videoScales(config, simulation);
     frames_.emplace(options);
   }
 }
@@ -148,9 +174,26 @@ void RunRecorder::finish() {
     writeNpyVector(dir_ + "/fields/t.npy", sample_times_);
   }
   if (frames_) frames_->close();
-  render::writeErrorPlot(dir_ + "/error.png", sample_times_, sample_errors_,
-                         config_.scenario + ": ||p_hat - p_star||_L2");
-  if (!figure_snapshots_.empty()) render::writeSnapshotFigure(dir_ + "/figure.png", figure_snapshots_);
+  render::ErrorPlotOptions error_plot;
+  error_plot.title = config_.scenario + ": L2 error \u2016p\u0302 \u2212 p*\u2016";
+  error_plot.switch_times_s = simulation_.targetSchedule().switchTimes();
+  render::writeErrorPlot(dir_ + "/error.png", sample_times_, sample_errors_, error_plot);
+  if (!figure_snapshots_.empty()) {
+    render::FigureOptions figure;
+    figure.rows = render::parseFigureRows(config_.figure_rows);
+    const double limit = simulation_.model().speed_limit_m_per_s;
+    if (std::isfinite(limit) && limit > 0.0) figure.scales.speed_max_m_per_s = limit;
+    // One arrow scale for every column: --arrow-scale, else the median over the whole run's samples.
+    std::vector<double> speeds = arrow_speeds_;
+    std::sort(speeds.begin(), speeds.end());
+    figure.scales.arrow_speed_m_per_s = config_.arrow_scale_m_per_s > 0.0 ? config_.arrow_scale_m_per_s
+                                        : speeds.empty()                  ? 0.0
+                                                                          : speeds[speeds.size() / 2];
+    figure.error_t_s = sample_times_;
+    figure.error_values = sample_errors_;
+    figure.switch_times_s = error_plot.switch_times_s;
+    render::writeSnapshotFigure(dir_ + "/figure.png", figure_snapshots_, figure);
+  }
 }
 
 void RunRecorder::recordSample() {
@@ -158,8 +201,15 @@ void RunRecorder::recordSample() {
   const Eigen::Index n = s.positions_m.rows();
   const RowNormStats speed = rowNormStats(s.velocities_m_per_s);
   const RowNormStats target_speed = rowNormStats(s.velocity_targets_m_per_s);
-  const engine::ContactStats contacts = simulation_.contacts();
-  char row[512];
+  const engine::ContactStats engine_contacts = simulation_.contacts();
+  engine::ContactStats contacts = engine_contacts;
+  if (evaluation_) {
+    evaluation_->sample(s, engine_contacts, evaluation_values_.data());
+    contacts = engine::ContactStats{evaluation_->overlaps().contacts, evaluation_->overlaps().max_overlap_m};
+  }
+  last_contacts_ = contacts;
+  if (const double speed = render::fieldArrowSpeed(s.vx_m_per_s, s.vy_m_per_s); speed > 0.0) arrow_speeds_.push_back(speed);
+  char row[4096];
   int length = std::snprintf(row, sizeof row, "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.6f,%d,%.9g", s.time_s, s.l2_error,
                              s.mass, speed.mean, speed.max, target_speed.mean,
                              static_cast<double>(s.limited_count) / static_cast<double>(n), contacts.touching_pairs,
@@ -169,8 +219,11 @@ void RunRecorder::recordSample() {
     part->metricValues(part_values_.data() + column);
     column += part->metricColumns().size();
   }
+  for (const double value : evaluation_values_)
+    length += std::snprintf(row + length, sizeof row - static_cast<std::size_t>(length), ",%.9g", value);
   for (const double value : part_values_)
     length += std::snprintf(row + length, sizeof row - static_cast<std::size_t>(length), ",%.9g", value);
+  if (length >= static_cast<int>(sizeof row) - 2) throw ContractError("metrics.csv: a row of more than 4 kB");
   std::snprintf(row + length, sizeof row - static_cast<std::size_t>(length), "\n");
   metrics_.write(row, std::strlen(row));
   sample_times_.push_back(s.time_s);
@@ -262,10 +315,11 @@ std::string parametersJson(const ScenarioConfig& config, const SimulationModel& 
   return parameters.str();
 }
 
-std::string profileJson(const StageProfile& p, double outputs_s, double box2d_step_s) {
+std::string profileJson(const StageProfile& p, double outputs_s, double evaluation_s, double box2d_step_s) {
   JsonObject profile;
   profile.add("kde", p.kde).add("field", p.field).add("sampling", p.sampling).add("tracker", p.tracker)
       .add("physics", p.physics).add("target", p.target).add("behaviours", p.behaviours).add("outputs", outputs_s)
+      .add("evaluation", evaluation_s)  // the evaluation metrics, a part of outputs
       .add("total", p.total + outputs_s);
   if (box2d_step_s > 0.0)  // Box2D's own stepping time and the whole loop's cost relative to it
     profile.add("box2d_step", box2d_step_s).add("loop_over_box2d", (p.total + outputs_s) / box2d_step_s);
@@ -279,9 +333,11 @@ std::string summaryJson(const RunOutcome& outcome, const Simulation& simulation,
   const SimulationState& s = simulation.state();
   const ScenarioConfig& config = m.config;
   const double loop_seconds = simulation.profile().total + outcome.outputs_seconds;
-  const engine::ContactStats contacts = simulation.contacts();
+  const engine::ContactStats contacts = recorder.lastContacts();
   JsonObject summary;
   summary.add("scenario", outcome.scenario)
+      .add("version", swarmfieldVersion())
+      .add("git_commit", swarmfieldGitCommit())
       .add("interrupted", outcome.interrupted)
       .add("l2_error_initial", outcome.l2_initial)
       .add("l2_error_final", s.l2_error)
@@ -291,7 +347,9 @@ std::string summaryJson(const RunOutcome& outcome, const Simulation& simulation,
       .add("realtime_factor", loop_seconds > 0 ? s.time_s / loop_seconds : 0.0)
       .add("frames_written", static_cast<std::int64_t>(recorder.framesWritten()))
       .add("final_positions_hash", std::to_string(hashArray(s.positions_m)))
-      .addRaw("profile", profileJson(simulation.profile(), outcome.outputs_seconds, simulation.box2dStepSeconds()))
+      .addRaw("profile", profileJson(simulation.profile(), outcome.outputs_seconds,
+                                     recorder.evaluation() ? recorder.evaluation()->seconds() : 0.0,
+                                     simulation.box2dStepSeconds()))
       .addRaw("parameters", parametersJson(config, m));
   JsonObject parts;
   parts.add("plant", config.plant).add("estimator", config.estimator).add("controller", config.controller);
@@ -308,6 +366,7 @@ std::string summaryJson(const RunOutcome& outcome, const Simulation& simulation,
       .add("contacts_final", contacts.touching_pairs)
       .add("max_overlap_final_m", contacts.max_penetration_m);
   summary.add("packing", packing);
+  if (const EvaluationMetrics* evaluation = recorder.evaluation()) evaluation->writeSummary(summary);
   if (m.robots_b > 0) summary.add("robots_b", m.robots_b);
   for (const PartOutputs* part : simulation.outputParts()) part->writeSummary(summary, recorder.history());
   std::string warnings = "[";

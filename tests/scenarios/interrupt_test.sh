@@ -100,7 +100,7 @@ assert lines[0].startswith("t,l2_error"), "header"
 complete = lines[1:-1]  # the text after the last newline may be a partial row
 for line in complete:
     fields = [float(x) for x in line.split(",")]
-    assert len(fields) == 9, f"row '{line}'"
+    assert len(fields) == len(lines[0].split(",")), f"row '{line}'"
 print(f"ok: SIGKILL: summary {'valid' if os.path.exists(d + '/summary.json') else 'absent'}, "
       f"{len(complete)} complete metric rows, trailing partial line {lines[-1]!r}")
 PY

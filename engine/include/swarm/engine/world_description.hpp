@@ -73,6 +73,9 @@ void validateDescription(const WorldDescription& description);
 bool isInsideObstacle(const Obstacle& obstacle, const Vec2& point_m, double margin_m = 0.0);
 bool isInsideAnyObstacle(const WorldDescription& description, const Vec2& point_m,
                          double margin_m = 0.0);
+// Signed distance (m) from the point to the obstacle's boundary, negative inside (a disc of radius r
+// at the point overlaps the obstacle by r - distance when that is positive).
+double signedDistanceToObstacle(const Obstacle& obstacle, const Vec2& point_m);
 // Whether the segment from a to b passes through the obstacle (line of sight; no Box2D).
 bool segmentMeetsObstacle(const Obstacle& obstacle, const Vec2& a_m, const Vec2& b_m);
 bool segmentMeetsAnyObstacle(const WorldDescription& description, const Vec2& a_m, const Vec2& b_m);

@@ -93,6 +93,12 @@ struct ScenarioConfig {
   int velocity_iterations = 8;
   int position_iterations = 3;
 
+  // Evaluation: metrics independent of the run's estimator, from positions at sample times (evaluation.hpp)
+  bool evaluation_metrics = true;      // off: metrics.csv without them, contacts from Box2D's list (to measure their cost)
+  double reference_bandwidth_m = 0.0;  // the fixed KDE bandwidth of l2_error_reference; 0 = 0.045 m * sqrt(W H / 1 m^2)
+  int sliced_directions = 16;          // K of the sliced Wasserstein distance
+  double region_mass_fraction = 0.5;   // the target's top-mass level set holds at least this much of p*
+
   // Outputs
   std::string out_dir;                 // empty = out/<scenario>
   bool trajectory = false;
@@ -102,8 +108,11 @@ struct ScenarioConfig {
   double fps = 30.0;                   // frames per simulated second
   int frame_width_px = 1920;
   int frame_height_px = 1080;
-  std::string layout = "swarm,field/density,target";  // 2 x 2 suits 16:9 frames
+  std::string layout = "auto";         // panels arranged to fill the frame's aspect ratio (render/layout.hpp)
+  double arrow_scale_m_per_s = 0.0;    // the field speed drawn one arrow step long; 0 = the speed limit in
+                                       // frames, the run's median in the figure
   std::vector<double> figure_times_s;  // empty = no figure
+  std::string figure_rows = "swarm,density,field";  // rows of the figure: swarm, density, target, field, error
   bool comm_graph_overlay = true;      // draw the communication graph over the swarm (distributed estimators)
   int local_robot = 0;                 // whose own estimate the `local` panel shows
   bool quiet = false;

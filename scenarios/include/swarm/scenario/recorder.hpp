@@ -11,10 +11,12 @@
 #include <swarm/render/frame_output.hpp>
 #include <swarm/render/snapshot.hpp>
 #include <swarm/scenario/config.hpp>
+#include <swarm/scenario/evaluation.hpp>
 #include <swarm/scenario/outputs.hpp>
 #include <swarm/scenario/simulation.hpp>
 
 #include <cstddef>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -36,6 +38,11 @@ class RunRecorder {
   const std::vector<double>& sampleTimes() const { return sample_times_; }
   const std::vector<double>& sampleErrors() const { return sample_errors_; }
   RunHistory history() const { return RunHistory{sample_times_, sample_errors_}; }
+  // The estimator-independent metrics (null with evaluation-metrics = false).
+  const EvaluationMetrics* evaluation() const { return evaluation_.get(); }
+  // Contacts and deepest overlap of the last sample: by position with the evaluation metrics on,
+  // else Box2D's contact list.
+  const engine::ContactStats& lastContacts() const { return last_contacts_; }
 
   // The figure's and the frames' snapshot of the simulation now (copied out of its state).
   static render::Snapshot snapshot(const Simulation& simulation);
@@ -54,6 +61,10 @@ class RunRecorder {
   std::vector<render::Snapshot> figure_snapshots_;
   std::vector<double> sample_times_, sample_errors_;
   std::vector<double> part_values_;  // one per part column, reused at every sample
+  std::unique_ptr<EvaluationMetrics> evaluation_;
+  std::vector<double> evaluation_values_;
+  engine::ContactStats last_contacts_;
+  std::vector<double> arrow_speeds_;  // the field's one-frame arrow scale at every sample (the figure's)
   std::size_t next_figure_ = 0;
   double next_sample_s_ = 0.0, next_frame_s_ = 0.0, next_flush_s_ = 1.0;
 };

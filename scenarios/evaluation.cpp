@@ -1,0 +1,243 @@
+#include <swarm/scenario/evaluation.hpp>
+
+#include <swarm/scenario/builtin_parts.hpp>
+#include <swarm/scenario/outputs.hpp>
+#include <swarm/scenario/simulation.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+namespace swarm::scenario {
+namespace {
+
+constexpr double kPaperBandwidth_m = 0.045;  // the paper's h on its 1 m x 1 m arena
+
+// How deep a disc of radius r at p reaches into the walls of the arena: one overlap per wall.
+template <class Visit>
+void forEachWallOverlap(const engine::Arena& arena, double x, double y, double r, Visit&& visit) {
+  const double depths[4] = {r - x, r - (arena.width_m - x), r - y, r - (arena.height_m - y)};
+  for (const double depth : depths)
+    if (depth > 0.0) visit(depth);
+}
+
+// Axis-aligned bounds of an obstacle (m).
+void obstacleBounds(const engine::Obstacle& obstacle, double& x0, double& y0, double& x1, double& y1) {
+  if (const auto* circle = std::get_if<engine::CircleObstacle>(&obstacle)) {
+    x0 = circle->center_m.x() - circle->radius_m;
+    x1 = circle->center_m.x() + circle->radius_m;
+    y0 = circle->center_m.y() - circle->radius_m;
+    y1 = circle->center_m.y() + circle->radius_m;
+    return;
+  }
+  if (const auto* box = std::get_if<engine::BoxObstacle>(&obstacle)) {
+    const double c = std::cos(box->angle_rad), s = std::sin(box->angle_rad);
+    const double hx = std::abs(c) * box->half_extents_m.x() + std::abs(s) * box->half_extents_m.y();
+    const double hy = std::abs(s) * box->half_extents_m.x() + std::abs(c) * box->half_extents_m.y();
+    x0 = box->center_m.x() - hx;
+    x1 = box->center_m.x() + hx;
+    y0 = box->center_m.y() - hy;
+    y1 = box->center_m.y() + hy;
+    return;
+  }
+  const auto& vertices = std::get<engine::PolygonObstacle>(obstacle).vertices_m;
+  x0 = y0 = std::numeric_limits<double>::infinity();
+  x1 = y1 = -std::numeric_limits<double>::infinity();
+  for (const Vec2& v : vertices) {
+    x0 = std::min(x0, v.x());
+    x1 = std::max(x1, v.x());
+    y0 = std::min(y0, v.y());
+    y1 = std::max(y1, v.y());
+  }
+}
+
+void addOverlap(OverlapStats& stats, double depth_m) {
+  ++stats.contacts;
+  stats.max_overlap_m = std::max(stats.max_overlap_m, depth_m);
+}
+
+}  // namespace
+
+// --- overlaps by position -------------------------------------------------------------------------
+
+OverlapCounter::OverlapCounter(const engine::WorldDescription& world, int max_robots)
+    : arena_(world.arena),
+      obstacles_(world.obstacles),
+      cells_(world.arena.width_m, world.arena.height_m, [&] {
+        double r = 0.0;
+        for (const auto& robot : world.robots) r = std::max(r, robot.radius_m);
+        return 2.0 * r;  // a query reaches r_i + r_max <= 2 r_max
+      }(), max_robots) {
+  radii_m_.reserve(world.robots.size());
+  for (const auto& robot : world.robots) {
+    radii_m_.push_back(robot.radius_m);
+    max_radius_m_ = std::max(max_radius_m_, robot.radius_m);
+  }
+  // Obstacles bucketed on a coarse grid, each in every cell its bounds (grown by the largest radius)
+  // meet: a robot tests only the obstacles of its own cell, whatever their number (an image mask
+  // gives thousands of boxes).
+  if (obstacles_.empty()) return;
+  obstacle_cell_m_ = std::max({2.0 * max_radius_m_, arena_.width_m / 64.0, arena_.height_m / 64.0});
+  obstacle_nx_ = std::max(1, static_cast<int>(std::ceil(arena_.width_m / obstacle_cell_m_)));
+  obstacle_ny_ = std::max(1, static_cast<int>(std::ceil(arena_.height_m / obstacle_cell_m_)));
+  std::vector<std::vector<int>> buckets(static_cast<std::size_t>(obstacle_nx_) * obstacle_ny_);
+  for (std::size_t k = 0; k < obstacles_.size(); ++k) {
+    double x0, y0, x1, y1;
+    obstacleBounds(obstacles_[k], x0, y0, x1, y1);
+    const auto cell = [&](double v, int cells) {
+      return std::clamp(static_cast<int>(std::floor(v / obstacle_cell_m_)), 0, cells - 1);
+    };
+    for (int gy = cell(y0 - max_radius_m_, obstacle_ny_); gy <= cell(y1 + max_radius_m_, obstacle_ny_); ++gy)
+      for (int gx = cell(x0 - max_radius_m_, obstacle_nx_); gx <= cell(x1 + max_radius_m_, obstacle_nx_); ++gx)
+        buckets[static_cast<std::size_t>(gy) * obstacle_nx_ + gx].push_back(static_cast<int>(k));
+  }
+  obstacle_start_.push_back(0);
+  for (const auto& bucket : buckets) {
+    obstacle_index_.insert(obstacle_index_.end(), bucket.begin(), bucket.end());
+    obstacle_start_.push_back(static_cast<int>(obstacle_index_.size()));
+  }
+}
+
+OverlapStats OverlapCounter::measure(const PointArray& positions_m) {
+  const int n = static_cast<int>(positions_m.rows());
+  if (n != static_cast<int>(radii_m_.size()))
+    throw ContractError("OverlapCounter::measure: " + std::to_string(n) + " positions for " +
+                        std::to_string(radii_m_.size()) + " robots");
+  OverlapStats stats;
+  cells_.build(positions_m);
+  for (int i = 0; i < n; ++i) {
+    const double x = positions_m(i, 0), y = positions_m(i, 1), r = radii_m_[static_cast<std::size_t>(i)];
+    // Each pair once: from its lower index.
+    cells_.forEachWithin(x, y, r + max_radius_m_, i, [&](int j, double, double, double d2) {
+      if (j < i) return;
+      const double reach = r + radii_m_[static_cast<std::size_t>(j)];
+      if (d2 >= reach * reach) return;
+      ++stats.robot_pairs;
+      addOverlap(stats, reach - std::sqrt(d2));
+    });
+    forEachWallOverlap(arena_, x, y, r, [&](double depth) { addOverlap(stats, depth); });
+    if (obstacles_.empty()) continue;
+    const int gx = std::clamp(static_cast<int>(std::floor(x / obstacle_cell_m_)), 0, obstacle_nx_ - 1);
+    const int gy = std::clamp(static_cast<int>(std::floor(y / obstacle_cell_m_)), 0, obstacle_ny_ - 1);
+    const int cell = gy * obstacle_nx_ + gx;
+    for (int s = obstacle_start_[static_cast<std::size_t>(cell)]; s < obstacle_start_[static_cast<std::size_t>(cell) + 1]; ++s) {
+      const double depth = r - engine::signedDistanceToObstacle(obstacles_[static_cast<std::size_t>(obstacle_index_[static_cast<std::size_t>(s)])], Vec2(x, y));
+      if (depth > 0.0) addOverlap(stats, depth);
+    }
+  }
+  return stats;
+}
+
+OverlapStats measureOverlapsBruteForce(const engine::WorldDescription& world, const PointArray& positions_m) {
+  OverlapStats stats;
+  const Eigen::Index n = positions_m.rows();
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double ri = world.robots[static_cast<std::size_t>(i)].radius_m;
+    for (Eigen::Index j = i + 1; j < n; ++j) {
+      const double reach = ri + world.robots[static_cast<std::size_t>(j)].radius_m;
+      const double d = (positions_m.row(i) - positions_m.row(j)).norm();
+      if (d < reach) {
+        ++stats.robot_pairs;
+        addOverlap(stats, reach - d);
+      }
+    }
+    forEachWallOverlap(world.arena, positions_m(i, 0), positions_m(i, 1), ri, [&](double depth) { addOverlap(stats, depth); });
+    for (const auto& obstacle : world.obstacles) {
+      const double depth = ri - engine::signedDistanceToObstacle(obstacle, positions_m.row(i).transpose());
+      if (depth > 0.0) addOverlap(stats, depth);
+    }
+  }
+  return stats;
+}
+
+// --- the metrics -----------------------------------------------------------------------------------
+
+double referenceBandwidth_m(const ScenarioConfig& config) {
+  if (config.reference_bandwidth_m > 0.0) return config.reference_bandwidth_m;
+  return kPaperBandwidth_m * std::sqrt(config.arena_width_m * config.arena_height_m);
+}
+
+EvaluationMetrics::EvaluationMetrics(const SimulationModel& model, bool bodies)
+    : model_(model),
+      bodies_(bodies),
+      reference_bandwidth_m_(::swarm::scenario::referenceBandwidth_m(model.config)),
+      sliced_(model.grid, model.config.robots, control::SlicedWassersteinOptions{model.config.sliced_directions, 4}),
+      region_(model.grid, model.config.region_mass_fraction, model.config.robots) {
+  const ScenarioConfig& c = model.config;
+  // The run's own estimator is exactly the reference one (the central KDE at this bandwidth, by the
+  // same method): its p_hat is reused whenever every robot is counted.
+  reuse_estimate_ = c.estimator == "kde" && c.params<KdeParams>().bandwidth_m == reference_bandwidth_m_ &&
+                    c.params<KdeParams>().method == control::KdeMethod::Auto;
+  reference_kde_ = std::make_unique<control::KernelDensityEstimator>(model.grid, reference_bandwidth_m_, c.robots,
+                                                                     control::KdeOptions{control::KdeMethod::Auto, 4});
+  reference_estimate_ = model.grid.zeros();
+  last_target_ = model.grid.zeros();
+  last_target_.setConstant(-1.0);  // no target yet: the first sample sets it
+  if (bodies) overlap_counter_.emplace(model.world, c.robots);
+}
+
+EvaluationMetrics::~EvaluationMetrics() = default;
+
+std::vector<std::string> EvaluationMetrics::columns() {
+  return {"sw2_m", "region_robot_fraction", "region_target_mass", "l2_error_reference", "engine_contacts",
+          "engine_max_overlap"};
+}
+
+void EvaluationMetrics::sample(const SimulationState& s, const engine::ContactStats& engine_contacts, double* values) {
+  const auto start = std::chrono::steady_clock::now();
+  // The target changes only at relay switches (or every period for a moving blob): its projections
+  // and level set are recomputed only then.
+  if (std::memcmp(last_target_.data(), s.p_star.data(), sizeof(double) * static_cast<std::size_t>(s.p_star.size())) != 0) {
+    last_target_ = s.p_star;
+    sliced_.setTarget(s.p_star);
+    region_.setTarget(s.p_star);
+  }
+  const double sw2 = sliced_.distance(s.positions_m);
+  const double region_fraction = region_.pointFraction(s.positions_m);
+  double l2_reference = s.l2_error;
+  if (!(reuse_estimate_ && s.all_counted)) {
+    reference_kde_->estimate(s.positions_m, reference_estimate_);
+    l2_reference = control::l2Distance(model_.grid, reference_estimate_, s.p_star);
+  }
+  overlaps_ = overlap_counter_ ? overlap_counter_->measure(s.positions_m) : OverlapStats{};
+  max_overlap_run_m_ = std::max(max_overlap_run_m_, overlaps_.max_overlap_m);
+  values[0] = sw2;
+  values[1] = region_fraction;
+  values[2] = region_.targetMass();
+  values[3] = l2_reference;
+  values[4] = engine_contacts.touching_pairs;
+  values[5] = engine_contacts.max_penetration_m;
+  if (samples_ == 0) first_sw2_ = sw2, first_l2_reference_ = l2_reference;
+  last_sw2_ = sw2;
+  last_region_fraction_ = region_fraction;
+  last_l2_reference_ = l2_reference;
+  ++samples_;
+  seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+void EvaluationMetrics::writeSummary(JsonObject& summary) const {
+  JsonObject e;
+  e.add("sw2_initial_m", first_sw2_)
+      .add("sw2_final_m", last_sw2_)
+      .add("sliced_directions", sliced_.directions())
+      .add("sliced_bin_width_m", sliced_.binWidth())
+      .add("region_mass_fraction", region_.massFraction())
+      .add("region_target_mass_final", region_.targetMass())
+      .add("region_area_fraction_final", region_.areaFraction())
+      .add("region_robot_fraction_final", last_region_fraction_)
+      .add("reference_bandwidth_m", reference_bandwidth_m_)
+      .add("l2_error_reference_initial", first_l2_reference_)
+      .add("l2_error_reference_final", last_l2_reference_)
+      .add("reference_estimate_reused", reuse_estimate_)
+      .add("contacts_final", overlaps_.contacts)
+      .add("robot_pairs_overlapping_final", overlaps_.robot_pairs)
+      .add("max_overlap_final_m", overlaps_.max_overlap_m)
+      .add("max_overlap_run_m", max_overlap_run_m_)
+      .add("samples", samples_)
+      .add("seconds", seconds_);
+  summary.add("evaluation", e);
+}
+
+}  // namespace swarm::scenario

@@ -1,0 +1,103 @@
+// Metrics that do not depend on the run's own estimator or controller, computed from the positions
+// actually reported, at sample times only (never in the control period), by the recorder:
+//
+//   sw2_m                  sliced 2-Wasserstein distance between the robots and p* (control/sliced_wasserstein.hpp)
+//   region_robot_fraction  fraction of robots inside p*'s top-mass level set (control/target_region.hpp)
+//   region_target_mass     the p* mass that level set holds
+//   l2_error_reference     ||p_hat_ref - p*||_L2 with p_hat_ref the reflected KDE of every robot at the
+//                          fixed reference bandwidth: the same yardstick for every controller and estimator
+//   contacts, max_overlap  overlapping pairs and the deepest overlap by position (OverlapCounter below),
+//                          in place of Box2D's contact list of the step before, which misses pairs that met
+//                          during the last step; Box2D's own figures stay as engine_contacts, engine_max_overlap
+//
+// The physics never sees any of it: a run with and without these metrics is bitwise the same.
+#pragma once
+
+#include <swarm/control/kde.hpp>
+#include <swarm/control/sliced_wasserstein.hpp>
+#include <swarm/control/target_region.hpp>
+#include <swarm/common/cell_list.hpp>
+#include <swarm/engine/world.hpp>
+#include <swarm/engine/world_description.hpp>
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace swarm::scenario {
+
+struct SimulationModel;
+struct SimulationState;
+class JsonObject;
+
+// Contacts by position: pairs of discs closer than the sum of their radii (robot-robot), and discs
+// reaching into a wall or an obstacle (robot-static), as Box2D counts fixture pairs.
+struct OverlapStats {
+  int contacts = 0;            // overlapping robot-robot pairs + robot-wall + robot-obstacle overlaps
+  int robot_pairs = 0;         // of which robot-robot
+  double max_overlap_m = 0.0;  // deepest overlap (r_i + r_j - d, or r - distance to the wall / obstacle)
+};
+
+// O(N) per call with a cell list (cells >= the largest diameter); nothing allocates after construction.
+class OverlapCounter {
+ public:
+  OverlapCounter(const engine::WorldDescription& world, int max_robots);
+  OverlapStats measure(const PointArray& positions_m);
+
+ private:
+  engine::Arena arena_;
+  std::vector<engine::Obstacle> obstacles_;
+  std::vector<double> radii_m_;
+  double max_radius_m_ = 0.0;
+  CellList cells_;
+  // Obstacles by coarse cell (those whose box, grown by the largest radius, meets the cell).
+  int obstacle_nx_ = 1, obstacle_ny_ = 1;
+  double obstacle_cell_m_ = 1.0;
+  std::vector<int> obstacle_start_, obstacle_index_;
+};
+
+// Every overlap by brute force, O(N^2 + N obstacles): the reference of the tests.
+OverlapStats measureOverlapsBruteForce(const engine::WorldDescription& world, const PointArray& positions_m);
+
+class EvaluationMetrics {
+ public:
+  // bodies: the plant's robots have a size (else no overlaps are counted: points never collide).
+  EvaluationMetrics(const SimulationModel& model, bool bodies);
+  ~EvaluationMetrics();
+
+  // Appended to metrics.csv after every other column, in this order.
+  static std::vector<std::string> columns();
+  // Computes every metric of the state now; values[i] for columns()[i]. Allocates nothing.
+  void sample(const SimulationState& state, const engine::ContactStats& engine_contacts, double* values);
+  // Position-based contacts of the last sample (the common contacts and max_overlap columns).
+  const OverlapStats& overlaps() const { return overlaps_; }
+  // summary.json's "evaluation" object: the method, its settings, first and last values, the cost.
+  void writeSummary(JsonObject& summary) const;
+  double seconds() const { return seconds_; }  // wall time spent in sample()
+  double referenceBandwidth_m() const { return reference_bandwidth_m_; }
+
+ private:
+  const SimulationModel& model_;
+  bool bodies_;
+  double reference_bandwidth_m_;
+  bool reuse_estimate_;  // the run's estimator is this very KDE: its p_hat is the reference estimate
+  control::SlicedWasserstein sliced_;
+  control::TargetRegion region_;
+  std::unique_ptr<control::KernelDensityEstimator> reference_kde_;
+  std::optional<OverlapCounter> overlap_counter_;
+  GridField reference_estimate_, last_target_;
+  OverlapStats overlaps_;
+  double max_overlap_run_m_ = 0.0;
+  int samples_ = 0;
+  double first_sw2_ = 0.0, last_sw2_ = 0.0, last_region_fraction_ = 0.0, last_l2_reference_ = 0.0;
+  double first_l2_reference_ = 0.0;
+  double seconds_ = 0.0;
+};
+
+// The reference bandwidth of a configuration: reference-bandwidth, or when 0 the paper's 0.045 m
+// scaled with the arena's side, 0.045 m * sqrt(W H / 1 m^2).
+struct ScenarioConfig;
+double referenceBandwidth_m(const ScenarioConfig& config);
+
+}  // namespace swarm::scenario

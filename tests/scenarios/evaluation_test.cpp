@@ -1,0 +1,154 @@
+// The estimator-independent metrics: overlaps by position against brute force, the reference L2
+// against an independent KDE, and runs with and without the metrics bitwise the same.
+#include <swarm/scenario/evaluation.hpp>
+
+#include <swarm/common/hash.hpp>
+#include <swarm/common/parallel.hpp>
+#include <swarm/common/rng.hpp>
+#include <swarm/control/grid.hpp>
+#include <swarm/control/kde.hpp>
+#include <swarm/scenario/builtin_parts.hpp>
+#include <swarm/scenario/simulation.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include "../control/alloc_counter.hpp"
+
+namespace swarm::scenario {
+namespace {
+
+// A crowded arena with mixed radii and one obstacle of each kind, robots placed at random so that
+// many discs overlap each other, the walls and the obstacles.
+engine::WorldDescription crowdedWorld(int n, std::uint64_t seed, PointArray& positions) {
+  engine::WorldDescription world;
+  world.arena = {1.5, 1.0};
+  world.obstacles.push_back(engine::CircleObstacle{Vec2(0.4, 0.5), 0.12});
+  world.obstacles.push_back(engine::BoxObstacle{Vec2(1.0, 0.3), Vec2(0.15, 0.05), 0.6});
+  world.obstacles.push_back(engine::PolygonObstacle{{Vec2(1.1, 0.7), Vec2(1.3, 0.75), Vec2(1.2, 0.9)}});
+  Rng rng(seed);
+  positions.resize(n, 2);
+  for (int i = 0; i < n; ++i) {
+    engine::RobotBody body;
+    body.radius_m = 0.004 + 0.006 * rng.uniform();
+    world.robots.push_back(body);
+    positions(i, 0) = world.arena.width_m * rng.uniform();
+    positions(i, 1) = world.arena.height_m * rng.uniform();
+  }
+  return world;
+}
+
+TEST(OverlapCounter, AgreesWithBruteForce) {
+  for (const std::uint64_t seed : {1u, 2u, 3u}) {
+    PointArray x;
+    const engine::WorldDescription world = crowdedWorld(3000, seed, x);
+    OverlapCounter counter(world, 3000);
+    const OverlapStats fast = counter.measure(x);
+    const OverlapStats reference = measureOverlapsBruteForce(world, x);
+    EXPECT_GT(reference.robot_pairs, 100) << "the test needs many overlapping pairs";
+    EXPECT_GT(reference.contacts, reference.robot_pairs) << "and walls and obstacles touched";
+    EXPECT_EQ(fast.robot_pairs, reference.robot_pairs) << seed;
+    EXPECT_EQ(fast.contacts, reference.contacts) << seed;
+    EXPECT_DOUBLE_EQ(fast.max_overlap_m, reference.max_overlap_m) << seed;
+  }
+}
+
+TEST(OverlapCounter, CountsByHandAndAllocatesNothing) {
+  engine::WorldDescription world;
+  world.arena = {1.0, 1.0};
+  world.obstacles.push_back(engine::CircleObstacle{Vec2(0.8, 0.8), 0.1});
+  world.robots.assign(5, engine::RobotBody{});  // r = 5 mm
+  PointArray x(5, 2);
+  x << 0.5, 0.5,             //
+      0.509, 0.5,            // overlaps robot 0 by 1 mm
+      0.3, 0.3,              //
+      0.3, 0.31,             // touches robot 2 exactly: not an overlap
+      0.002, 0.5;            // 3 mm into the left wall
+  OverlapCounter counter(world, 5);
+  OverlapStats stats = counter.measure(x);
+  EXPECT_EQ(stats.robot_pairs, 1);
+  EXPECT_EQ(stats.contacts, 2);
+  EXPECT_NEAR(stats.max_overlap_m, 0.003, 1e-12);
+  x.row(2) << 0.8, 0.8 - 0.1 - 0.001;  // 4 mm into the obstacle
+  EXPECT_EQ(test::countAllocations([&] { stats = counter.measure(x); }), 0u);
+  EXPECT_EQ(stats.contacts, 3);
+  EXPECT_NEAR(stats.max_overlap_m, 0.004, 1e-12);
+  EXPECT_THROW(counter.measure(PointArray(4, 2)), ContractError);
+}
+
+ScenarioConfig shortRun(const std::string& plant) {
+  ScenarioConfig c;
+  c.scenario = "transport";
+  c.robots = 400;
+  c.duration_s = 0.6;
+  c.quiet = true;
+  c.plant = plant;
+  return c;
+}
+
+// The reference L2 against an independent estimate: the KDE of the positions at the reference
+// bandwidth, computed here, whatever bandwidth the run's own estimator uses.
+TEST(EvaluationMetrics, ReferenceL2IsTheFixedBandwidthKdeOfThePositions) {
+  ScenarioConfig c = shortRun("ideal");
+  c.params<KdeParams>().bandwidth_m = 0.09;  // the run's own, different from the reference
+  Simulation simulation(c);
+  for (int k = 0; k < 10; ++k) simulation.advance();
+  EvaluationMetrics metrics(simulation.model(), false);
+  std::vector<double> values(EvaluationMetrics::columns().size());
+  metrics.sample(simulation.state(), engine::ContactStats{}, values.data());
+  EXPECT_DOUBLE_EQ(metrics.referenceBandwidth_m(), 0.045);
+  const control::Grid& grid = simulation.model().grid;
+  control::KernelDensityEstimator kde(grid, 0.045, c.robots, control::KdeOptions{control::KdeMethod::Truncated, 4});
+  GridField p_ref = grid.zeros();
+  kde.estimate(simulation.state().positions_m, p_ref);
+  const double reference = control::l2Distance(grid, p_ref, simulation.state().p_star);
+  EXPECT_NEAR(values[3], reference, 1e-6 * reference);
+  EXPECT_GT(std::abs(values[3] - simulation.state().l2_error), 0.01) << "the run's own h must not matter";
+  // sw2 > 0, fractions in [0, 1], the region's mass at least the chosen fraction.
+  EXPECT_GT(values[0], 0.0);
+  EXPECT_GE(values[1], 0.0);
+  EXPECT_LE(values[1], 1.0);
+  EXPECT_GE(values[2], c.region_mass_fraction - 1e-12);
+  EXPECT_EQ(metrics.overlaps().contacts, 0) << "point robots never overlap";
+}
+
+// The metrics only read the state: a run with them is bitwise the run without them.
+TEST(EvaluationMetrics, DoNotChangeTheRun) {
+  for (const char* plant : {"box2d", "ideal"}) {
+    ScenarioConfig c = shortRun(plant);
+    Simulation plain(c);
+    Simulation measured(c);
+    EvaluationMetrics metrics(measured.model(), measured.plant().traits().bodies);
+    std::vector<double> values(EvaluationMetrics::columns().size());
+    for (int k = 0; k < 30; ++k) {
+      plain.advance();
+      measured.advance();
+      if (k % 5 == 0) metrics.sample(measured.state(), measured.contacts(), values.data());
+    }
+    EXPECT_EQ(hashArray(plain.state().positions_m), hashArray(measured.state().positions_m)) << plant;
+  }
+}
+
+// Box2D's contact list is from the step before; by position, every overlap of the reported
+// positions is counted, as brute force over those positions finds.
+TEST(EvaluationMetrics, ContactsAreThoseOfTheReportedPositions) {
+  ScenarioConfig c = shortRun("box2d");
+  c.robots = 1500;
+  c.params<KdeParams>().bandwidth_m = 0.045;
+  Simulation simulation(c);
+  for (int k = 0; k < 20; ++k) simulation.advance();
+  EvaluationMetrics metrics(simulation.model(), true);
+  std::vector<double> values(EvaluationMetrics::columns().size());
+  metrics.sample(simulation.state(), simulation.contacts(), values.data());
+  const OverlapStats reference = measureOverlapsBruteForce(simulation.model().world, simulation.state().positions_m);
+  EXPECT_GT(reference.robot_pairs, 0);
+  EXPECT_EQ(metrics.overlaps().contacts, reference.contacts);
+  EXPECT_EQ(metrics.overlaps().max_overlap_m, reference.max_overlap_m);
+  EXPECT_EQ(values[4], simulation.contacts().touching_pairs);  // Box2D's own figures kept beside them
+}
+
+}  // namespace
+}  // namespace swarm::scenario
