@@ -2,6 +2,7 @@
 // post-processing for every spec (smooth, mask, floor, normalise).
 #include <swarm/control/target.hpp>
 
+#include <swarm/common/array_file.hpp>
 #include <swarm/common/files.hpp>
 
 #include <stb_image.h>
@@ -74,7 +75,7 @@ const std::vector<BuiltinShape>& builtinShapes() {
 std::string knownSpecsText() {
   std::string text;
   for (const auto& name : builtinTargetNames()) text += name + ", ";
-  return text + "cosine:KX,KY,AMP, image:PATH, text:WORD";
+  return text + "cosine:KX,KY,AMP, image:PATH, npy:PATH, csv:PATH, text:WORD";
 }
 
 GridField sampleShape(const Grid& grid, const std::function<double(double, double)>& value) {
@@ -254,6 +255,31 @@ GridField makeImage(const std::string& spec, const std::string& path, const Grid
                         {0.0, grid.height_m, grid.width_m / w, grid.height_m / h}, grid);
 }
 
+// npy:PATH / csv:PATH -> a 2-D array of densities (>= 0), row 0 = the smallest y (as fields/*.npy).
+// An array of the grid's shape is taken cell for cell; any other shape is stretched over the arena
+// like an image.
+GridField makeArray(const std::string& spec, const std::string& path, bool npy, const Grid& grid) {
+  const std::string what = "target '" + spec + "'";
+  const GridField raw = readArrayFile(path, what, npy ? ArrayFormat::Npy : ArrayFormat::Csv);
+  for (Eigen::Index r = 0; r < raw.rows(); ++r)
+    for (Eigen::Index c = 0; c < raw.cols(); ++c)
+      if (raw(r, c) < 0.0)
+        throw InputError(what + ": row " + std::to_string(r) + ", column " + std::to_string(c) + " is negative (" +
+                         std::to_string(raw(r, c)) + "); a density is >= 0");
+  if (!(raw.sum() > 0.0)) throw InputError(what + ": the array has no mass (every value is 0)");
+  if (raw.rows() == grid.ny && raw.cols() == grid.nx) return raw;
+  if (raw.rows() > kMaxImageSidePx || raw.cols() > kMaxImageSidePx)
+    throw InputError(what + ": the array is " + std::to_string(raw.rows()) + " x " + std::to_string(raw.cols()) +
+                     ", larger than " + std::to_string(kMaxImageSidePx) + " on a side");
+  const int w = static_cast<int>(raw.cols()), h = static_cast<int>(raw.rows());
+  const double peak = raw.maxCoeff();
+  std::vector<float> top_first(static_cast<std::size_t>(w) * static_cast<std::size_t>(h));
+  for (int r = 0; r < h; ++r)  // the raster's row 0 is the top: the array's last row
+    for (int c = 0; c < w; ++c)
+      top_first[static_cast<std::size_t>(r) * w + c] = static_cast<float>(raw(h - 1 - r, c) / peak);
+  return resampleRaster(top_first, w, h, {0.0, grid.height_m, grid.width_m / w, grid.height_m / h}, grid);
+}
+
 // Minimal UTF-8 decoder (invalid bytes become U+FFFD, which the font will not draw).
 std::vector<int> decodeUtf8(const std::string& text) {
   std::vector<int> codepoints;
@@ -408,6 +434,10 @@ GridField makeRawShape(const std::string& spec, const Grid& grid, const TargetOp
       return makeImage(spec, argument, grid);
     }
     if (kind == "text") return makeText(spec, argument, grid, options);
+    if (kind == "npy" || kind == "csv") {
+      if (argument.empty()) throw InputError("target '" + spec + "': no file given (" + kind + ":PATH)");
+      return makeArray(spec, argument, kind == "npy", grid);
+    }
   } else {
     for (const auto& shape : builtinShapes())
       if (spec == shape.name) return sampleShape(grid, shape.value);

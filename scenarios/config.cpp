@@ -253,7 +253,7 @@ std::deque<ParameterSpec> buildCoreParameterSpecs(const PartRegistry& registry) 
   add(numberParameter("radius", "m", "robot disc radius", coreField(&C::radius_m), Range::positive()));
   add(numberParameter("mass", "kg", "robot mass", coreField(&C::mass_kg), Range::positive()));
   add(textParameter("initial", "initial distribution (target-spec grammar)", coreField(&C::initial),
-                    "a target spec such as uniform, two-blobs, ring, image:PATH", false));
+                    "a target spec such as uniform, two-blobs, ring, image:PATH, npy:PATH, csv:PATH", false));
   add(numberParameter("radius-b", "m", "radius of the second robot type (mixed swarms)", coreField(&C::radius_b_m),
                       Range::positive()));
   add(numberParameter("mass-b", "kg", "mass of the second robot type", coreField(&C::mass_b_kg), Range::positive()));
@@ -302,7 +302,7 @@ std::deque<ParameterSpec> buildCoreParameterSpecs(const PartRegistry& registry) 
 
   section = "target";
   add(textParameter("target", "target density p_star spec", coreField(&C::target),
-                    "uniform, two-blobs, ring, cosine:KX,KY,AMP, image:PATH, text:WORD, ...", false));
+                    "uniform, two-blobs, ring, cosine:KX,KY,AMP, image:PATH, npy:PATH, csv:PATH, text:WORD, ...", false));
   add(numberParameter("target-smoothing", "m", "Gaussian blur std applied to the target",
                       coreField(&C::target_smoothing_m), Range::nonNegative()));
   add(numberParameter("target-floor", "", "target floor, as a fraction of the uniform density",

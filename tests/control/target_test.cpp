@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <numbers>
+#include <sstream>
 #include <string>
 #include <unistd.h>
 
@@ -363,6 +364,100 @@ TEST(TargetTest, ImageOverThePixelBudgetIsRejectedFromItsHeader) {
   tga[14] = 0x00, tga[15] = 0x34;  // height 13312
   tga[16] = 32;                    // bits per pixel
   expectError("image:" + writeBytes("huge.tga", tga), "more than 64 Mpx");
+}
+
+
+// --- targets from arrays (npy:PATH, csv:PATH) ------------------------------------------------------
+
+// A .npy file as numpy.save writes it (version 1.0, C order), float64 or float32.
+std::string writeNpy(const std::string& name, const GridField& a, bool float32 = false,
+                     const std::string& shape_override = "") {
+  std::string header = std::string("{'descr': '") + (float32 ? "<f4" : "<f8") + "', 'fortran_order': False, 'shape': " +
+                       (shape_override.empty() ? "(" + std::to_string(a.rows()) + ", " + std::to_string(a.cols()) + ")"
+                                               : shape_override) +
+                       ", }";
+  while ((10 + header.size() + 1) % 64 != 0) header += ' ';
+  header += '\n';
+  std::string bytes = std::string("\x93NUMPY\x01\x00", 8);
+  bytes += static_cast<char>(header.size() & 0xff);
+  bytes += static_cast<char>(header.size() >> 8);
+  bytes += header;
+  for (Eigen::Index k = 0; k < a.size(); ++k) {
+    if (float32) {
+      const float f = static_cast<float>(a.data()[k]);
+      bytes.append(reinterpret_cast<const char*>(&f), 4);
+    } else {
+      bytes.append(reinterpret_cast<const char*>(a.data() + k), 8);
+    }
+  }
+  return writeBytes(name, bytes);
+}
+
+std::string csvOf(const GridField& a) {
+  std::ostringstream out;
+  out.precision(17);
+  out << "# a density, row 0 = smallest y\n";
+  for (Eigen::Index r = 0; r < a.rows(); ++r) {
+    for (Eigen::Index c = 0; c < a.cols(); ++c) out << (c ? "," : "") << a(r, c);
+    out << "\n";
+  }
+  return out.str();
+}
+
+TEST(TargetTest, ArrayOfTheGridShapeIsTakenCellForCellRowZeroAtTheBottom) {
+  const Grid g{12, 8, 1.5, 1.0};  // nx = 12, ny = 8
+  TargetOptions options;
+  options.smoothing_m = 0.0;
+  options.floor_fraction = 0.0;
+  GridField a = GridField::Zero(8, 12);
+  a(0, 3) = 2.0;  // bottom row
+  a(5, 10) = 1.0;
+  const GridField expected = (a / integrate(g, a)).eval();
+  for (const std::string& spec :
+       {"npy:" + writeNpy("a64.npy", a), "npy:" + writeNpy("a32.npy", a, true), "csv:" + writeBytes("a.csv", csvOf(a))}) {
+    const GridField p = makeTargetDensity(spec, g, CellMask(), options);
+    EXPECT_NEAR((p - expected).cwiseAbs().maxCoeff(), 0.0, 1e-12) << spec;
+    EXPECT_NEAR(integrate(g, p), 1.0, 1e-12);
+    EXPECT_EQ(p(0, 3), p.maxCoeff()) << "row 0 of the file is the smallest y";
+  }
+  // Fields written by a run (fields/p_star.npy is (T, ny, nx)) need one frame: a 3-D array is refused.
+  expectError("npy:" + writeNpy("three_d.npy", a, false, "(1, 8, 12)"), "2-D", CellMask(), options, g);
+}
+
+TEST(TargetTest, ArrayOfAnotherShapeIsStretchedOverTheArena) {
+  const Grid g{16, 16, 1.0, 1.0};
+  TargetOptions options;
+  options.smoothing_m = 0.0;
+  options.floor_fraction = 0.0;
+  GridField a = GridField::Zero(4, 8);
+  a.row(0).setConstant(1.0);  // the bottom quarter
+  const GridField p = makeTargetDensity("npy:" + writeNpy("stretch.npy", a), g, CellMask(), options);
+  EXPECT_GT(p.topRows(4).minCoeff(), 0.6 * p.maxCoeff());  // grid row 0 = smallest y
+  EXPECT_EQ(p.bottomRows(10).maxCoeff(), 0.0);
+}
+
+TEST(TargetTest, ArrayErrorsNameTheFileTheCellAndTheRule) {
+  GridField a = GridField::Constant(32, 32, 1.0);
+  a(4, 7) = -0.25;
+  expectError("npy:" + writeNpy("negative.npy", a), "row 4, column 7 is negative");
+  a(4, 7) = std::nan("");
+  expectError("npy:" + writeNpy("nan.npy", a), "row 4, column 7 is not finite");
+  expectError("csv:" + writeBytes("nan.csv", csvOf(a)), "row 4, column 7 is not finite");
+  expectError("npy:" + writeNpy("zero.npy", GridField::Zero(32, 32)), "no mass");
+  expectError("csv:" + writeBytes("ragged.csv", "1,2,3\n4,5\n"), "line 2 has 2 values");
+  expectError("csv:" + writeBytes("word.csv", "1,2\n3,abc\n"), "line 2 (row 1, column 1): 'abc' is not a number");
+  expectError("npy:" + writeBytes("not.npy", "hello"), "not a .npy file");
+  const std::string path = writeBytes("int.npy", "");
+  {
+    std::string h = "{'descr': '<i8', 'fortran_order': False, 'shape': (2, 2), }";
+    std::string bytes = std::string("\x93NUMPY\x01\x00", 8) + static_cast<char>(h.size()) + '\0' + h + std::string(32, '\0');
+    writeBytes("int.npy", bytes);
+  }
+  expectError("npy:" + path, "dtype '<i8' is not supported");
+  expectError("npy:" + path, path);
+  expectError("npy:" + writeNpy("short.npy", a, false, "(40, 32)"), "needs 10240 data bytes");
+  expectError("npy:", "no file given");
+  expectError("csv:" + tempDir().file("missing.csv"), "not found");
 }
 
 }  // namespace
