@@ -252,8 +252,8 @@ std::deque<ParameterSpec> buildCoreParameterSpecs(const PartRegistry& registry) 
   add(integerParameter("robots", "", "number of robots N", coreField(&C::robots), 1, 2'000'000'000));
   add(numberParameter("radius", "m", "robot disc radius", coreField(&C::radius_m), Range::positive()));
   add(numberParameter("mass", "kg", "robot mass", coreField(&C::mass_kg), Range::positive()));
-  add(textParameter("initial", "initial distribution (target-spec grammar)", coreField(&C::initial),
-                    "a target spec such as uniform, two-blobs, ring, image:PATH, npy:PATH, csv:PATH", false));
+  add(textParameter("initial", "initial distribution (target-spec grammar), or file:PATH (.npy or CSV, N x 2 positions in m)", coreField(&C::initial),
+                    "a target spec such as uniform, two-blobs, ring, image:PATH, npy:PATH, csv:PATH, or file:PATH", false));
   add(numberParameter("radius-b", "m", "radius of the second robot type (mixed swarms)", coreField(&C::radius_b_m),
                       Range::positive()));
   add(numberParameter("mass-b", "kg", "mass of the second robot type", coreField(&C::mass_b_kg), Range::positive()));

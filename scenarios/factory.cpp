@@ -3,10 +3,14 @@
 // registry, each from its own parameter section.
 #include "internal.hpp"
 
+#include <swarm/common/array_file.hpp>
+#include <swarm/common/format.hpp>
 #include <swarm/control/packing.hpp>
 #include <swarm/control/target.hpp>
+#include <swarm/engine/placement.hpp>
 #include <swarm/engine/world_description.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <string>
@@ -24,6 +28,43 @@ control::CellMask buildObstacleMask(const control::Grid& grid, const engine::Wor
     for (int ix = 0; ix < grid.nx; ++ix)
       mask(iy, ix) = engine::isInsideAnyObstacle(world, Vec2(grid.cellCenterX(ix), grid.cellCenterY(iy))) ? 1 : 0;
   return mask;
+}
+
+// --initial file:PATH (.npy or CSV, N x 2 in metres, row i = robot i): every row inside the arena
+// and out of the obstacles; for plants with bodies, the engine's own placement check (whole discs
+// inside, none overlapping another or an obstacle by more than 1e-9 r), named by the file.
+PointArray readInitialPositions(const std::string& path, const SimulationModel& m, bool bodies) {
+  const std::string what = "initial 'file:" + path + "'";
+  const GridField raw = readArrayFile(path, what);
+  if (raw.cols() != 2)
+    throw InputError(what + ": " + std::to_string(raw.rows()) + " x " + std::to_string(raw.cols()) +
+                     " array; positions are N x 2 (x, y in metres, one robot per row)");
+  const int n = m.config.robots;
+  if (raw.rows() != n)
+    throw InputError(what + ": the file holds " + std::to_string(raw.rows()) + " robots, robots = " + std::to_string(n) +
+                     "; set --robots " + std::to_string(raw.rows()));
+  PointArray x(n, 2);
+  x.col(0) = raw.col(0);
+  x.col(1) = raw.col(1);
+  if (bodies) {
+    try {
+      engine::checkRobotPositions(m.world, x);
+    } catch (const InputError& e) {
+      throw InputError(what + " (robot i = row i): " + e.what());
+    }
+    return x;
+  }
+  const engine::Arena& arena = m.world.arena;
+  for (int i = 0; i < n; ++i) {
+    const std::string row = what + ": row " + std::to_string(i) + " (" + formatNumber(x(i, 0)) + ", " +
+                            formatNumber(x(i, 1)) + ") m";
+    if (x(i, 0) < 0.0 || x(i, 0) > arena.width_m || x(i, 1) < 0.0 || x(i, 1) > arena.height_m)
+      throw InputError(row + " is outside the arena [0, " + formatNumber(arena.width_m) + "] x [0, " +
+                       formatNumber(arena.height_m) + "] m");
+    if (engine::isInsideAnyObstacle(m.world, Vec2(x(i, 0), x(i, 1))))
+      throw InputError(row + " is inside an obstacle");
+  }
+  return x;
 }
 
 }  // namespace
@@ -88,12 +129,17 @@ SimulationParts buildSimulationParts(const ScenarioConfig& config, std::vector<e
   control::TargetOptions initial_options;
   initial_options.smoothing_m = 0.0;
   initial_options.floor_fraction = c.target_floor;
-  const GridField initial_density = control::makeTargetDensity(c.initial, m.grid, m.obstacle_mask, initial_options);
+  const bool from_file = c.initial.rfind("file:", 0) == 0;
+  const GridField initial_density =
+      control::makeTargetDensity(from_file ? std::string("uniform") : c.initial, m.grid, m.obstacle_mask, initial_options);
+  PointArray file_positions;
+  if (from_file) file_positions = readInitialPositions(c.initial.substr(5), m, plant.bodies);
   SwarmState& initial = parts.initial;
   initial.positions_m = PointArray::Zero(n, 2);
   initial.velocities_m_per_s = PointArray::Zero(n, 2);
   initial.forces_N = PointArray::Zero(n, 2);
-  const PlantBuildContext plant_context{{c, m, warnings, nullptr}, initial_density, placement_rng, initial};
+  const PlantBuildContext plant_context{
+      {c, m, warnings, nullptr}, initial_density, placement_rng, initial, from_file ? &file_positions : nullptr};
   parts.plant = plant.build(plant_context);
   const PlantTraits traits = parts.plant->traits();
   if (traits.headings && initial.headings_rad.size() != n)

@@ -34,7 +34,9 @@ class Box2dPlant final : public Plant {
       const int iy = std::clamp(static_cast<int>(q.y() / grid.dy()), 0, grid.ny - 1);
       return density(iy, ix);
     };
-    const PointArray start = engine::sampleRobotPositions(description, placement, context.placement_rng);
+    const PointArray start = context.initial_positions
+                                 ? *context.initial_positions
+                                 : engine::sampleRobotPositions(description, placement, context.placement_rng);
     world_ = std::make_unique<engine::World>(description, start, context.streamSeed(kActuatorNoiseStream));
     mass_kg_ = m.mass_kg;
     max_force_N_ = m.mass_kg * p.max_accel_m_per_s2;

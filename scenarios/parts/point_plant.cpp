@@ -15,7 +15,9 @@ class PointPlant final : public Plant {
   explicit PointPlant(const PlantBuildContext& context) {
     const SimulationModel& m = context.model;
     const PointArray start =
-        samplePointsFromGrid(m.grid, context.initial_density, context.config.robots, context.placement_rng);
+        context.initial_positions
+            ? *context.initial_positions
+            : samplePointsFromGrid(m.grid, context.initial_density, context.config.robots, context.placement_rng);
     world_ = std::make_unique<engine::PointWorld>(m.world.arena, start, context.config.sigma_m2_per_s,
                                                   context.streamSeed(kActuatorNoiseStream));
     context.initial_state.positions_m = world_->positions();

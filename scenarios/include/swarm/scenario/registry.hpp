@@ -73,6 +73,8 @@ struct PlantBuildContext : PartBuildContext {
   const GridField& initial_density;  // ny x nx of the model grid, unnormalised, >= 0
   Rng& placement_rng;
   SwarmState& initial_state;
+  // --initial file:PATH: the start positions (N x 2, checked by the factory); null = sample them.
+  const PointArray* initial_positions = nullptr;
 };
 
 template <class Part, class Context = PartBuildContext>
