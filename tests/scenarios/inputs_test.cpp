@@ -1,5 +1,7 @@
 // Start positions from a file (--initial file:PATH): taken as given, and bad files named by row and rule.
 #include <swarm/scenario/simulation.hpp>
+#include <swarm/scenario/suite.hpp>
+#include <swarm/engine/world_description.hpp>
 
 #include <gtest/gtest.h>
 
@@ -82,6 +84,80 @@ TEST(InitialPositionsFile, BadFilesAreNamedByRowAndRule) {
   std::filesystem::remove(close);
   const std::string missing = (std::filesystem::temp_directory_path() / "swarm_no_such_start.csv").string();
   EXPECT_NE(errorOf(startFrom(missing, "box2d", 2)).find("not found"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace swarm::scenario
+
+namespace swarm::scenario {
+namespace {
+
+std::string writeToml(const std::string& name, const std::string& text) { return writeCsv(name, text); }
+
+std::string obstacleError(const std::string& text) {
+  const std::string path = writeToml("obstacles.toml", text);
+  try {
+    readObstacleFile(path, engine::Arena{1.0, 1.0});
+  } catch (const InputError& e) {
+    std::filesystem::remove(path);
+    return e.what();
+  }
+  std::filesystem::remove(path);
+  return "";
+}
+
+TEST(ObstacleFile, ReadsCirclesBoxesAndPolygons) {
+  const std::string path = writeToml("good.toml", R"(
+[[circle]]
+center = [0.3, 0.4]
+radius = 0.1
+[[box]]
+center = [0.7, 0.3]
+half_extents = [0.1, 0.05]
+angle = 0.5
+[[box]]
+center = [0.7, 0.8]
+half_extents = [0.05, 0.05]
+[[polygon]]
+vertices = [[0.1, 0.8], [0.3, 0.8], [0.2, 0.95]]
+)");
+  const std::vector<engine::Obstacle> obstacles = readObstacleFile(path, engine::Arena{1.0, 1.0});
+  ASSERT_EQ(obstacles.size(), 4u);  // grouped by kind (box, circle, polygon), each kind in file order
+  EXPECT_EQ(std::get<engine::BoxObstacle>(obstacles[0]).angle_rad, 0.5);
+  EXPECT_EQ(std::get<engine::BoxObstacle>(obstacles[1]).angle_rad, 0.0);
+  const auto& circle = std::get<engine::CircleObstacle>(obstacles[2]);
+  EXPECT_EQ(circle.radius_m, 0.1);
+  EXPECT_EQ(circle.center_m, Vec2(0.3, 0.4));
+  EXPECT_EQ(std::get<engine::PolygonObstacle>(obstacles[3]).vertices_m.size(), 3u);
+  // Through the config: added to the layout's, masked in the target, robots placed outside them.
+  ScenarioConfig c;
+  c.scenario = "transport";
+  c.robots = 200;
+  c.quiet = true;
+  c.obstacle_file = path;
+  Simulation simulation(c, makeLayoutObstacles(c));
+  EXPECT_EQ(simulation.model().world.obstacles.size(), 4u);
+  for (Eigen::Index i = 0; i < simulation.state().positions_m.rows(); ++i)
+    EXPECT_FALSE(engine::isInsideAnyObstacle(simulation.model().world, simulation.state().positions_m.row(i).transpose()));
+  std::filesystem::remove(path);
+}
+
+TEST(ObstacleFile, MalformedFilesAreNamedByElementKeyAndRule) {
+  EXPECT_NE(obstacleError("[[circle]]\ncenter = [0.3, 0.4\n").find("line "), std::string::npos);
+  EXPECT_NE(obstacleError("[[circle]]\ncenter = [0.3, 0.4]\n").find("circle[0].radius must be a finite number"),
+            std::string::npos);
+  EXPECT_NE(obstacleError("[[circle]]\ncenter = [0.3]\nradius = 0.1\n").find("circle[0].center must be [x, y]"),
+            std::string::npos);
+  EXPECT_NE(obstacleError("[[circle]]\ncenter = [0.3, 0.4]\nradius = 0.1\nradus = 2\n").find("unknown key 'radus'"),
+            std::string::npos);
+  EXPECT_NE(obstacleError("[[star]]\ncenter = [0.3, 0.4]\n").find("unknown obstacle kind 'star'"), std::string::npos);
+  EXPECT_NE(obstacleError("").find("no obstacles"), std::string::npos);
+  const std::string outside = obstacleError("[[box]]\ncenter = [0.5, 0.5]\nhalf_extents = [0.1, 0.1]\n"
+                                            "[[box]]\ncenter = [0.95, 0.5]\nhalf_extents = [0.1, 0.1]\n");
+  EXPECT_NE(outside.find("box[1]"), std::string::npos) << outside;
+  const std::string concave = obstacleError("[[polygon]]\nvertices = [[0.1, 0.1], [0.5, 0.1], [0.3, 0.2], [0.5, 0.5], [0.1, 0.5]]\n");
+  EXPECT_NE(concave.find("polygon[0]"), std::string::npos) << concave;
+  EXPECT_NE(concave.find("obstacle file '"), std::string::npos) << concave;
 }
 
 }  // namespace

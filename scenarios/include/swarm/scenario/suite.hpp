@@ -18,6 +18,11 @@ namespace swarm::scenario {
 //   pillars:  discs of radius 0.06 min(W, H) in 3 staggered columns at x = 0.35 W, 0.5 W, 0.65 W
 //             (4, 3, 4 discs), so every path across passes between pillars.
 std::vector<engine::Obstacle> makeLayoutObstacles(const ScenarioConfig& config);
+// Obstacles from a TOML file (obstacle-file): arrays of tables `circle` (center = [x, y], radius),
+// `box` (center, half_extents = [hx, hy], angle = rad, optional) and `polygon` (vertices = [[x, y], ...]),
+// in metres; each validated like the built-in layouts inside `arena`. InputError names the file,
+// the element (`box[1]`), the key and the rule.
+std::vector<engine::Obstacle> readObstacleFile(const std::string& path, const engine::Arena& arena);
 
 // How the error recovers from a failure at fail_time_s, from sampled (t, l2_error).
 struct RecoveryReport {
