@@ -170,8 +170,7 @@ EvaluationMetrics::EvaluationMetrics(const SimulationModel& model, bool bodies)
   // same method): its p_hat is reused whenever every robot is counted.
   reuse_estimate_ = c.estimator == "kde" && c.params<KdeParams>().bandwidth_m == reference_bandwidth_m_ &&
                     c.params<KdeParams>().method == control::KdeMethod::Auto;
-  // Bins no finer than h / 8 (where binning is chosen, at large N): the binned error stays ~1e-3 and
-  // a wide reference kernel on a coarse grid bins into few, cache-resident nodes (1M robots: the
+  // Bins no finer than h / 8 (where binning is chosen, at large N): a wide reference kernel on a coarse grid bins into few, cache-resident nodes (1M robots: the
   // reference estimate was most of the metrics' cost with 4 nodes per cell).
   const double cell_m = std::min(model.grid.dx(), model.grid.dy());
   const int refinement = std::clamp(static_cast<int>(std::ceil(8.0 * cell_m / reference_bandwidth_m_)), 1, 4);

@@ -1,6 +1,6 @@
 // Sliced 2-Wasserstein distance between a swarm (N equally weighted points) and a density on the
 // grid: an optimal-transport measure of "how far is the mass from where it should be" that does
-// not depend on any estimator's bandwidth (docs/controller.md, "Evaluation metrics").
+// not depend on any estimator's bandwidth (docs/usage.md, "Metrics that do not depend on the estimator").
 //
 //   SW2(mu, nu)^2 = (1/K) sum_k W2(P_k mu, P_k nu)^2,  P_k x = x . (cos th_k, sin th_k),
 //   th_k = (k + 1/2) pi / K,
