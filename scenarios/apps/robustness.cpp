@@ -17,6 +17,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <algorithm>
 #include <numbers>
 #include <sstream>
 #include <string>
@@ -183,6 +184,9 @@ const std::vector<std::string> kStats = {"final_l2",    "time_to_2x_plateau", "p
 struct SettingStats {
   const Setting* setting = nullptr;
   int ok = 0;
+  double required_area_fraction = std::nan("");  // of the target (summary.json's packing), first run
+  std::string version;                           // of the runs' executable
+  bool never_falls = false;                      // every run within 2x its plateau from t = 0 (jammed)
   std::map<std::string, std::pair<double, double>> mean_std;  // per kStats entry
   swarm::render::PlotSeries curve;                             // mean over seeds, band = min..max
 };
@@ -197,6 +201,8 @@ SettingStats aggregate(const Setting& s, const std::vector<b::RunSpec>& runs, co
     const auto& f = figures[i];
     ++stats.ok;
     curves.push_back(&f);
+    if (!std::isfinite(stats.required_area_fraction)) stats.required_area_fraction = f.summary.required_area_fraction;
+    if (stats.version.empty()) stats.version = f.summary.version;
     v["final_l2"].push_back(f.summary.l2_error_final);
     v["time_to_2x_plateau"].push_back(f.time_to_2x);
     v["plateau"].push_back(f.plateau);
@@ -206,6 +212,9 @@ SettingStats aggregate(const Setting& s, const std::vector<b::RunSpec>& runs, co
     v["mean_limited_fraction"].push_back(f.mean_limited_fraction);
   }
   for (const auto& key : kStats) stats.mean_std[key] = b::meanStd(v[key]);
+  // t to 2x plateau = 0 in every run: the error starts within twice where it ends, it never falls.
+  const auto& t2 = v["time_to_2x_plateau"];
+  stats.never_falls = !t2.empty() && std::all_of(t2.begin(), t2.end(), [](double t) { return t == 0.0; });
   // Rows aligned by index: every run of a setting shares the sample times.
   if (!curves.empty()) {
     std::size_t rows = curves[0]->t.size();
@@ -228,14 +237,27 @@ SettingStats aggregate(const Setting& s, const std::vector<b::RunSpec>& runs, co
 
 std::string shown(double v, const char* format = "%.4g") { return std::isfinite(v) ? swarm::formatWith(format, v) : "n/a"; }
 
+// Packing (control/packing.hpp): discs cannot be denser than the hexagonal limit pi / (2 sqrt 3).
+constexpr double kPackingLimit = 0.9069;
+
+// The target's required area fraction for this setting's discs (NaN for points or unknown).
+double requiredFraction(const SettingStats& stats) {
+  return stats.setting->radius_m > 0 ? stats.required_area_fraction : std::nan("");
+}
+std::string feasibility(const SettingStats& stats) {
+  const double f = requiredFraction(stats);
+  return !std::isfinite(f) ? "" : f <= kPackingLimit ? "yes" : "no";
+}
+
 std::string reportCsv(const std::vector<SettingStats>& all, int seeds) {
-  std::string csv = "setting,physics,radius_m,area_fraction,sigma,seeds_ok,seeds";
+  std::string csv = "setting,physics,radius_m,area_fraction,sigma,required_area_fraction,feasible,seeds_ok,seeds";
   for (const auto& s : kStats) csv += "," + s + "_mean," + s + "_std";
   csv += "\n";
   for (const auto& stats : all) {
     const Setting& s = *stats.setting;
     csv += b::csvField(s.name) + "," + s.physics + "," + (s.radius_m > 0 ? b::formatNumber(s.radius_m) : "") + "," +
-           b::formatNumber(s.area_fraction) + "," + b::formatNumber(s.sigma) + "," + std::to_string(stats.ok) + "," +
+           b::formatNumber(s.area_fraction) + "," + b::formatNumber(s.sigma) + "," +
+           b::formatNumber(requiredFraction(stats)) + "," + feasibility(stats) + "," + std::to_string(stats.ok) + "," +
            std::to_string(seeds);
     for (const auto& key : kStats) {
       const auto [mean, sd] = stats.mean_std.at(key);
@@ -246,26 +268,72 @@ std::string reportCsv(const std::vector<SettingStats>& all, int seeds) {
   return csv;
 }
 
-std::string reportMarkdown(const std::vector<SettingStats>& all, const std::string& scenario, const ScenarioFacts& facts,
-                           int seeds) {
-  std::string md =
-      "# Robustness of `" + scenario + "` to physics\n\n"
-      "N = " + shown(facts.robots, "%.0f") + " robots on " + shown(facts.area_m2) + " m^2, " + std::to_string(seeds) +
-      " seeds per setting, mean ± std across seeds (sample std).\n\n"
-      "| setting | controller | physics | radius [m] | area fraction | sigma [m^2/s] | seeds ok | final L2 | "
-      "t to 2x plateau [s] | plateau L2 | mean contacts | max overlap [m] | max overlap / radius | limited fraction |\n"
-      "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+// "ideal vs box2d at r = 0.005, 0.01, 0.012 m; sigma 0.0005 and 0; controllers a, b": the settings run.
+std::string settingsTitle(const std::vector<SettingStats>& all) {
+  std::vector<std::string> physics, radii, sigmas, controllers;
+  const auto addOnce = [](std::vector<std::string>& list, const std::string& v) {
+    if (std::find(list.begin(), list.end(), v) == list.end()) list.push_back(v);
+  };
   for (const auto& stats : all) {
     const Setting& s = *stats.setting;
+    addOnce(physics, s.physics);
+    if (s.radius_m > 0) addOnce(radii, shown(s.radius_m));
+    addOnce(sigmas, shown(s.sigma));
+    if (!s.controller.empty()) addOnce(controllers, s.controller);
+  }
+  const auto join = [](const std::vector<std::string>& list, const char* sep) {
+    std::string text;
+    for (const auto& v : list) text += (text.empty() ? "" : sep) + v;
+    return text;
+  };
+  std::string title = join(physics, " vs ");
+  if (!radii.empty()) title += " at r = " + join(radii, ", ") + " m";
+  title += "; sigma " + join(sigmas, " and ") + " m^2/s";
+  if (!controllers.empty()) title += "; controllers " + join(controllers, ", ");
+  return title;
+}
+
+std::string reportMarkdown(const std::vector<SettingStats>& all, const std::string& scenario, const ScenarioFacts& facts,
+                           int seeds, const std::vector<b::Assignment>& fixed) {
+  std::string overrides;
+  for (const auto& [k, v] : fixed) overrides += (overrides.empty() ? "" : ", ") + ("`" + k + "=" + v + "`");
+  std::string version;
+  for (const auto& stats : all)
+    if (version.empty()) version = stats.version;
+  std::string md =
+      "# `" + scenario + "`: " + settingsTitle(all) + "\n\n"
+      "N = " + shown(facts.robots, "%.0f") + " robots on " + shown(facts.area_m2) + " m^2, " + std::to_string(seeds) +
+      " seeds per setting, mean ± std across seeds (sample std).\n\n"
+      "Overrides and duration: " + (overrides.empty() ? std::string("none (the scenario's defaults)") : overrides) +
+      ". swarmfield " + (version.empty() ? std::string("version unknown (no run finished)") : version) + ".\n\n"
+      "| setting | controller | physics | radius [m] | area fraction | sigma [m^2/s] | target needs | seeds ok | final L2 | "
+      "t to 2x plateau [s] | plateau L2 | mean contacts | max overlap [m] | max overlap / radius | limited fraction |\n"
+      "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+  bool any_infeasible = false;
+  for (const auto& stats : all) {
+    const Setting& s = *stats.setting;
+    const double required = requiredFraction(stats);
+    const bool infeasible = std::isfinite(required) && required > kPackingLimit;
+    any_infeasible = any_infeasible || infeasible;
     md += "| " + s.name + " | " + (s.controller.empty() ? "(scenario's)" : s.controller) + " | " + s.physics + " | " +
           (s.radius_m > 0 ? shown(s.radius_m) : "point") + " | " + shown(100 * s.area_fraction, "%.1f%%") + " | " +
-          shown(s.sigma) + " | " + std::to_string(stats.ok) + "/" + std::to_string(seeds);
+          shown(s.sigma) + " | " +
+          (std::isfinite(required) ? shown(required, "%.3g") + (infeasible ? " **infeasible**" : "") : std::string("-")) +
+          " | " + std::to_string(stats.ok) + "/" + std::to_string(seeds);
     for (const auto& key : kStats) {
       const auto [mean, sd] = stats.mean_std.at(key);
-      md += " | " + (std::isfinite(mean) ? shown(mean) + " ± " + shown(sd, "%.2g") : std::string("n/a"));
+      if (key == "time_to_2x_plateau" && stats.never_falls) {
+        md += " | jammed";
+        continue;
+      }
+      md += " | " + (std::isfinite(mean) ? shown(mean) + " ± " + shown(sd, "%.2g")
+                                          : std::string(key == "time_to_2x_plateau" ? "never" : "n/a"));
     }
     md += " |\n";
   }
+  if (any_infeasible)
+    md += "\n**Infeasible** rows ask for more than the packing limit 0.9069 (hexagonal discs) at the target's peak: "
+          "they measure an unreachable target, not only the cost of collisions (`--set feasible-target=true` caps it).\n";
   md +=
       "\nColumns:\n\n"
       "- **setting**, **physics**, **radius**, **area fraction**, **sigma**: the physics setting. `ideal` is the paper's "
@@ -274,10 +342,13 @@ std::string reportMarkdown(const std::vector<SettingStats>& all, const std::stri
       "ending in `_sigma=0` (from `--no-noise`) set sigma = 0, which removes the actuator noise *and* the controller's "
       "own sigma term (the -grad(sigma p_hat) part of the field), so they show the deterministic law, not just a quieter robot.\n"
       "- **controller**: the law of the runs (`--controllers`; otherwise the scenario's own).\n"
+      "- **target needs**: the disc area fraction the target's peak asks for with these discs (summary.json "
+      "`packing.required_area_fraction`); above the packing limit 0.9069 the target cannot be reached.\n"
       "- **seeds ok**: runs that finished (failed or interrupted runs are left out of the statistics).\n"
       "- **final L2**: `l2_error_final` of summary.json, ||p_hat - p*||_L2 at the end of the run.\n"
       "- **t to 2x plateau**: the first sample time at which l2_error <= 2 x plateau, i.e. how fast the swarm gets "
-      "close to where it settles (n/a if never).\n"
+      "close to where it settles (`never` if no run got there; `jammed` if every run was already within 2x at t = 0, "
+      "i.e. the error never fell).\n"
       "- **plateau L2**: the mean l2_error over the last 20% of metrics.csv rows: the level at which the error "
       "settles (the input-to-state-stability plateau that noise, KDE bias and collisions leave).\n"
       "- **mean contacts**: touching contacts per sample, averaged over the run (0 for ideal robots).\n"
@@ -337,7 +408,7 @@ int robustnessMain(int argc, char** argv) {
     if (!stats.back().curve.x.empty()) series.push_back(stats.back().curve);
   }
   sc::writeFileAtomically(out + "/report.csv", reportCsv(stats, opt.seeds));
-  sc::writeFileAtomically(out + "/report.md", reportMarkdown(stats, opt.scenario, facts, opt.seeds));
+  sc::writeFileAtomically(out + "/report.md", reportMarkdown(stats, opt.scenario, facts, opt.seeds, fixed));
   swarm::render::LinePlotOptions plot;
   plot.title = opt.scenario + ": L2 error by setting (mean of " + std::to_string(opt.seeds) + " seeds, band = min..max)";
   plot.x_label = "time t (s)";

@@ -38,6 +38,13 @@ std::optional<Summary> parseSummary(const std::string& json_text) {
   number("wall_seconds", &s.wall_seconds);
   number("realtime_factor", &s.realtime_factor);
   number("simulated_seconds", &s.simulated_seconds);
+  if (const auto required = jsonNumber(*document, "required_area_fraction")) s.required_area_fraction = *required;
+  const auto unquoted = [](const std::string& text) {  // readJsonScalars keeps a string's leading '"'
+    return !text.empty() && text.front() == '"' ? text.substr(1) : text;
+  };
+  const auto version = scalars.find("version"), commit = scalars.find("git_commit");
+  if (version != scalars.end())
+    s.version = unquoted(version->second) + (commit != scalars.end() ? " (git " + unquoted(commit->second) + ")" : "");
   return s;
 }
 

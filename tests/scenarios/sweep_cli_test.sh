@@ -83,20 +83,23 @@ fi
 err=$("$bin/robustness" --seeds 2 --duration 0.4 --set robots=64 --out "$work/r" 2>&1); rc=$?
 [[ $rc -eq 0 && "$err" == *"8 runs: 8 ran"* ]] && ok "robustness: $err" || fail "robustness rc=$rc: $err"
 rep="$work/r/report.csv"
-[[ "$(head -1 "$rep")" == "setting,physics,radius_m,area_fraction,sigma,seeds_ok,seeds,final_l2_mean,final_l2_std,time_to_2x_plateau_mean,time_to_2x_plateau_std,plateau_mean,plateau_std,mean_contacts_mean,mean_contacts_std,max_overlap_mean,max_overlap_std,max_overlap_over_radius_mean,max_overlap_over_radius_std,mean_limited_fraction_mean,mean_limited_fraction_std" ]] \
+[[ "$(head -1 "$rep")" == "setting,physics,radius_m,area_fraction,sigma,required_area_fraction,feasible,seeds_ok,seeds,final_l2_mean,final_l2_std,time_to_2x_plateau_mean,time_to_2x_plateau_std,plateau_mean,plateau_std,mean_contacts_mean,mean_contacts_std,max_overlap_mean,max_overlap_std,max_overlap_over_radius_mean,max_overlap_over_radius_std,mean_limited_fraction_mean,mean_limited_fraction_std" ]] \
   && ok "report.csv header" || fail "report.csv header: $(head -1 "$rep")"
 settings=$(tail -n +2 "$rep" | cut -d, -f1 | tr '\n' ' ')
 [[ "$settings" == "ideal box2d_r=0.02 box2d_r=0.04 box2d_r=0.048 " ]] && ok "settings: $settings" || fail "settings: $settings"
 # area fraction N pi r^2 / A for r = 0.02 at N = 64: 0.0804
-awk -F, '$1 == "box2d_r=0.02" { exit !($4 > 0.0803 && $4 < 0.0806 && $6 == 2) }' "$rep" || fail "area fraction / seeds_ok: $(grep box2d_r=0.02, "$rep")"
+awk -F, '$1 == "box2d_r=0.02" { exit !($4 > 0.0803 && $4 < 0.0806 && $8 == 2) }' "$rep" || fail "area fraction / seeds_ok: $(grep box2d_r=0.02, "$rep")"
 for setting in "ideal:physics=ideal" "box2d_r=0.04:physics=box2d_radius=0.04"; do
   name=${setting%%:*} dir=${setting#*:}
   mean=$(for s in 1 2; do grep -o '"l2_error_final": [^,]*' "$work/r/runs/${dir}_seed=$s/summary.json"; done |
          awk '{ sum += $2 } END { printf "%.9g", sum / NR }')
-  got=$(awk -F, -v n="$name" '$1 == n { printf "%.9g", $8 }' "$rep")
+  got=$(awk -F, -v n="$name" '$1 == n { printf "%.9g", $10 }' "$rep")
   [[ -n "$mean" && "$mean" == "$got" ]] && ok "$name final_l2_mean = mean of its summaries ($got)" || fail "$name final_l2_mean $got != $mean"
 done
 [[ -s "$work/r/compare.png" && $(grep -c '^| box2d' "$work/r/report.md") -eq 3 ]] && ok "report.md and compare.png" || fail "report.md / compare.png"
+# The report says what ran: the overrides, the duration and the version; feasibility per Box2D row.
+grep -q 'Overrides and duration: `robots=64`, `duration=0.4`. swarmfield [0-9]' "$work/r/report.md" && ok "report.md records the overrides and the version" || fail "report.md overrides: $(grep Overrides "$work/r/report.md")"
+awk -F, 'NR > 1 && $2 == "box2d" && !($7 == "yes" || $7 == "no") { bad = 1 } END { exit bad }' "$rep" && ok "feasibility on every box2d row" || fail "feasibility column"
 err=$("$bin/robustness" --seeds 2 --duration 0.4 --set robots=64 --out "$work/r" 2>&1); rc=$?
 [[ $rc -eq 0 && "$err" == *"0 ran, 8 already done"* ]] && ok "robustness restart runs nothing" || fail "robustness restart: $err"
 err=$("$bin/robustness" --set radius=0.1 2>&1); rc=$?

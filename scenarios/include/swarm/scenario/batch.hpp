@@ -83,6 +83,9 @@ struct Summary {
   bool interrupted = true;
   double l2_error_initial = 0, l2_error_final = 0, wall_seconds = 0, realtime_factor = 0,
          simulated_seconds = 0;
+  // packing.required_area_fraction: the disc area fraction p*'s peak asks for (NaN if absent).
+  double required_area_fraction = std::numeric_limits<double>::quiet_NaN();
+  std::string version;  // "version (git commit)" of the run's executable ("" if absent)
 };
 // Null if the file is absent or does not parse (a truncated or foreign file).
 std::optional<Summary> readSummary(const std::string& path);
