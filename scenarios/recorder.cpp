@@ -98,22 +98,25 @@ render::DisplayScales videoScales(const ScenarioConfig& config, const Simulation
 
 }  // namespace
 
+namespace {
+constexpr std::size_t kCommonMetrics = 9;  // t .. max_overlap: the columns before the evaluation metrics
+}
+
 RunRecorder::RunRecorder(const ScenarioConfig& config, const Simulation& simulation, const std::string& dir)
     : config_(config), simulation_(simulation), dir_(dir) {
   metrics_ = CheckedFile(dir + "/metrics.csv");
-  std::string header = "t,l2_error,mass,mean_speed,max_speed,mean_target_speed,limited_fraction,contacts,max_overlap";
   // The estimator-independent metrics follow the common columns (which keep their places); the
   // parts' own columns stay last.
+  std::vector<std::string> columns = metricsColumns(simulation);
+  values_.assign(columns.size(), 0.0);
   if (config.evaluation_metrics) {
     evaluation_ = std::make_unique<EvaluationMetrics>(simulation.model(), simulation.plant().traits().bodies);
-    for (const auto& column : EvaluationMetrics::columns()) header += "," + column;
-    evaluation_values_.assign(EvaluationMetrics::columns().size(), 0.0);
+    const std::vector<std::string> evaluation = EvaluationMetrics::columns();
+    columns.insert(columns.begin() + static_cast<std::ptrdiff_t>(kCommonMetrics), evaluation.begin(), evaluation.end());
+    evaluation_values_.assign(evaluation.size(), 0.0);
   }
-  for (const PartOutputs* part : simulation.outputParts())
-    for (const auto& column : part->metricColumns()) {
-      header += "," + column;
-      part_values_.push_back(0.0);
-    }
+  std::string header;
+  for (const std::string& column : columns) header += (header.empty() ? "" : ",") + column;
   metrics_.write(header + "\n");
   if (config.trajectory) {
     trajectory_ = CheckedFile(dir + "/trajectory.csv");
@@ -196,33 +199,52 @@ void RunRecorder::finish() {
   }
 }
 
+std::vector<std::string> RunRecorder::metricsColumns(const Simulation& simulation) {
+  std::vector<std::string> columns{"t", "l2_error", "mass", "mean_speed", "max_speed", "mean_target_speed",
+                                   "limited_fraction", "contacts", "max_overlap"};
+  for (const PartOutputs* part : simulation.outputParts())
+    for (const auto& column : part->metricColumns()) columns.push_back(column);
+  return columns;
+}
+
+void RunRecorder::metricsValues(const Simulation& simulation, double* values) {
+  const SimulationState& s = simulation.state();
+  const RowNormStats speed = rowNormStats(s.velocities_m_per_s);
+  const RowNormStats target_speed = rowNormStats(s.velocity_targets_m_per_s);
+  const engine::ContactStats contacts = simulation.contacts();
+  const double common[kCommonMetrics] = {s.time_s, s.l2_error, s.mass, speed.mean, speed.max, target_speed.mean,
+                                         static_cast<double>(s.limited_count) / static_cast<double>(s.positions_m.rows()),
+                                         static_cast<double>(contacts.touching_pairs), contacts.max_penetration_m};
+  std::copy(common, common + kCommonMetrics, values);
+  std::size_t column = kCommonMetrics;
+  for (const PartOutputs* part : simulation.outputParts()) {
+    part->metricValues(values + column);
+    column += part->metricColumns().size();
+  }
+}
+
 void RunRecorder::recordSample() {
   const SimulationState& s = simulation_.state();
   const Eigen::Index n = s.positions_m.rows();
-  const RowNormStats speed = rowNormStats(s.velocities_m_per_s);
-  const RowNormStats target_speed = rowNormStats(s.velocity_targets_m_per_s);
-  const engine::ContactStats engine_contacts = simulation_.contacts();
-  engine::ContactStats contacts = engine_contacts;
+  metricsValues(simulation_, values_.data());
+  double* v = values_.data();
+  // contacts and max_overlap by position when the evaluation metrics run (Box2D's own go to
+  // engine_contacts, engine_max_overlap).
+  const engine::ContactStats engine_contacts{static_cast<int>(v[7]), v[8]};
   if (evaluation_) {
     evaluation_->sample(s, engine_contacts, evaluation_values_.data());
-    contacts = engine::ContactStats{evaluation_->overlaps().contacts, evaluation_->overlaps().max_overlap_m};
+    v[7] = evaluation_->overlaps().contacts;
+    v[8] = evaluation_->overlaps().max_overlap_m;
   }
-  last_contacts_ = contacts;
+  last_contacts_ = engine::ContactStats{static_cast<int>(v[7]), v[8]};
   if (const double speed = render::fieldArrowSpeed(s.vx_m_per_s, s.vy_m_per_s); speed > 0.0) arrow_speeds_.push_back(speed);
   char row[4096];
-  int length = std::snprintf(row, sizeof row, "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.6f,%d,%.9g", s.time_s, s.l2_error,
-                             s.mass, speed.mean, speed.max, target_speed.mean,
-                             static_cast<double>(s.limited_count) / static_cast<double>(n), contacts.touching_pairs,
-                             contacts.max_penetration_m);
-  std::size_t column = 0;
-  for (const PartOutputs* part : simulation_.outputParts()) {
-    part->metricValues(part_values_.data() + column);
-    column += part->metricColumns().size();
-  }
+  int length = std::snprintf(row, sizeof row, "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.6f,%d,%.9g", v[0], v[1], v[2], v[3], v[4],
+                             v[5], v[6], static_cast<int>(v[7]), v[8]);
   for (const double value : evaluation_values_)
     length += std::snprintf(row + length, sizeof row - static_cast<std::size_t>(length), ",%.9g", value);
-  for (const double value : part_values_)
-    length += std::snprintf(row + length, sizeof row - static_cast<std::size_t>(length), ",%.9g", value);
+  for (std::size_t k = kCommonMetrics; k < values_.size(); ++k)
+    length += std::snprintf(row + length, sizeof row - static_cast<std::size_t>(length), ",%.9g", v[k]);
   if (length >= static_cast<int>(sizeof row) - 2) throw ContractError("metrics.csv: a row of more than 4 kB");
   std::snprintf(row + length, sizeof row - static_cast<std::size_t>(length), "\n");
   metrics_.write(row, std::strlen(row));
