@@ -17,6 +17,7 @@ add_library(swarm_scenario
   recorder.cpp
   outputs.cpp
   run.cpp
+  run_directory.cpp
   suite.cpp
   builtin_parts.cpp
   evaluation.cpp
@@ -40,15 +41,12 @@ function(swarm_add_scenario name)
 endfunction()
 swarm_add_scenario(transport)
 # The scenario suite (issue 5, docs/scenarios.md).
-foreach(scenario obstacles crowding mixed failures relay spell large)
+foreach(scenario obstacles crowding mixed failures relay spell large large10k)
   swarm_add_scenario(${scenario})
 endforeach()
 
 add_executable(engine_demo apps/engine_demo.cpp)
-target_link_libraries(engine_demo PRIVATE swarm_engine swarm_control swarm_warnings)
-add_dependencies(engine_demo swarm_version)
-target_include_directories(engine_demo PRIVATE ${CMAKE_BINARY_DIR}/generated)
-set_source_files_properties(apps/engine_demo.cpp PROPERTIES OBJECT_DEPENDS ${SWARM_VERSION_HEADER})
+target_link_libraries(engine_demo PRIVATE swarm_scenario swarm_warnings)
 
 # Batches of runs (issue 5): child processes of a scenario executable, a local job pool, results
 # read back from the runs' files. `sweep` can also spread its runs over MPI ranks.

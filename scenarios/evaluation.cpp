@@ -185,8 +185,10 @@ EvaluationMetrics::EvaluationMetrics(const SimulationModel& model, bool bodies)
 EvaluationMetrics::~EvaluationMetrics() = default;
 
 std::vector<std::string> EvaluationMetrics::columns() {
-  return {"sw2_m", "region_robot_fraction", "region_target_mass", "l2_error_reference", "engine_contacts",
-          "engine_max_overlap"};
+  std::vector<std::string> columns{"sw2_m", "region_robot_fraction", "region_target_mass", "l2_error_reference",
+                                   "engine_contacts", "engine_max_overlap"};
+  if (columns.size() != kColumnCount) throw ContractError("EvaluationMetrics::kColumnCount is out of date");
+  return columns;
 }
 
 void EvaluationMetrics::sample(const SimulationState& s, const engine::ContactStats& engine_contacts, double* values) {

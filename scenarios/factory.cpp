@@ -5,6 +5,7 @@
 
 #include <swarm/common/array_file.hpp>
 #include <swarm/common/format.hpp>
+#include <swarm/common/stop.hpp>
 #include <swarm/control/packing.hpp>
 #include <swarm/control/target.hpp>
 #include <swarm/engine/placement.hpp>
@@ -24,9 +25,11 @@ constexpr std::uint64_t kPlacementStream = 0x706c616365ull;
 control::CellMask buildObstacleMask(const control::Grid& grid, const engine::WorldDescription& world) {
   control::CellMask mask = control::CellMask::Zero(grid.ny, grid.nx);
   if (world.obstacles.empty()) return mask;
-  for (int iy = 0; iy < grid.ny; ++iy)
+  for (int iy = 0; iy < grid.ny; ++iy) {
+    throwIfStopRequested("building the obstacle mask");
     for (int ix = 0; ix < grid.nx; ++ix)
       mask(iy, ix) = engine::isInsideAnyObstacle(world, Vec2(grid.cellCenterX(ix), grid.cellCenterY(iy))) ? 1 : 0;
+  }
   return mask;
 }
 
@@ -129,6 +132,8 @@ SimulationParts buildSimulationParts(const ScenarioConfig& config, std::vector<e
   control::TargetOptions initial_options;
   initial_options.smoothing_m = 0.0;
   initial_options.floor_fraction = c.target_floor;
+  initial_options.parameter = "initial";
+  initial_options.warnings = &warnings;
   const bool from_file = c.initial.rfind("file:", 0) == 0;
   const GridField initial_density =
       control::makeTargetDensity(from_file ? std::string("uniform") : c.initial, m.grid, m.obstacle_mask, initial_options);

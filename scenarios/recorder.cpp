@@ -9,6 +9,8 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <exception>
+#include <limits>
 
 namespace swarm::scenario {
 namespace {
@@ -107,14 +109,10 @@ RunRecorder::RunRecorder(const ScenarioConfig& config, const Simulation& simulat
   metrics_ = CheckedFile(dir + "/metrics.csv");
   // The estimator-independent metrics follow the common columns (which keep their places); the
   // parts' own columns stay last.
-  std::vector<std::string> columns = metricsColumns(simulation);
-  values_.assign(columns.size(), 0.0);
-  if (config.evaluation_metrics) {
+  if (config.evaluation_metrics)
     evaluation_ = std::make_unique<EvaluationMetrics>(simulation.model(), simulation.plant().traits().bodies);
-    const std::vector<std::string> evaluation = EvaluationMetrics::columns();
-    columns.insert(columns.begin() + static_cast<std::ptrdiff_t>(kCommonMetrics), evaluation.begin(), evaluation.end());
-    evaluation_values_.assign(evaluation.size(), 0.0);
-  }
+  const std::vector<std::string> columns = metricsColumns(simulation, evaluation_.get());
+  values_.assign(columns.size(), 0.0);
   std::string header;
   for (const std::string& column : columns) header += (header.empty() ? "" : ",") + column;
   metrics_.write(header + "\n");
@@ -166,22 +164,33 @@ void RunRecorder::observe() {
 }
 
 void RunRecorder::finish() {
-  flushStreams();
-  metrics_.close();
-  if (trajectory_.isOpen()) trajectory_.close();
+  // Every output gets its chance (a failed video must not cost the metrics or the plot); the
+  // first failure is rethrown at the end.
+  std::exception_ptr first_error;
+  const auto attempt = [&first_error](const auto& write) {
+    try {
+      write();
+    } catch (...) {
+      if (!first_error) first_error = std::current_exception();
+    }
+  };
+  attempt([&] { metrics_.close(); });
+  attempt([&] {
+    if (trajectory_.isOpen()) trajectory_.close();
+  });
   if (config_.fields) {
-    p_hat_.close();
-    p_star_.close();
-    vx_.close();
-    vy_.close();
-    writeNpyVector(dir_ + "/fields/t.npy", sample_times_);
+    for (NpyStackWriter* stack : {&p_hat_, &p_star_, &vx_, &vy_}) attempt([stack] { stack->close(); });
+    attempt([&] { writeNpyVector(dir_ + "/fields/t.npy", sample_times_); });
   }
-  if (frames_) frames_->close();
+  attempt([&] {
+    if (frames_) frames_->close();
+  });
   render::ErrorPlotOptions error_plot;
   error_plot.title = config_.scenario + ": L2 error \u2016p\u0302 \u2212 p*\u2016";
   error_plot.switch_times_s = simulation_.targetSchedule().switchTimes();
-  render::writeErrorPlot(dir_ + "/error.png", sample_times_, sample_errors_, error_plot);
-  if (!figure_snapshots_.empty()) {
+  attempt([&] { render::writeErrorPlot(dir_ + "/error.png", sample_times_, sample_errors_, error_plot); });
+  attempt([&] {
+    if (figure_snapshots_.empty()) return;
     render::FigureOptions figure;
     figure.rows = render::parseFigureRows(config_.figure_rows);
     const double limit = simulation_.model().speed_limit_m_per_s;
@@ -196,18 +205,21 @@ void RunRecorder::finish() {
     figure.error_values = sample_errors_;
     figure.switch_times_s = error_plot.switch_times_s;
     render::writeSnapshotFigure(dir_ + "/figure.png", figure_snapshots_, figure);
-  }
+  });
+  if (first_error) std::rethrow_exception(first_error);
 }
 
-std::vector<std::string> RunRecorder::metricsColumns(const Simulation& simulation) {
+std::vector<std::string> RunRecorder::metricsColumns(const Simulation& simulation, const EvaluationMetrics* evaluation) {
   std::vector<std::string> columns{"t", "l2_error", "mass", "mean_speed", "max_speed", "mean_target_speed",
                                    "limited_fraction", "contacts", "max_overlap"};
+  if (evaluation)
+    for (const auto& column : EvaluationMetrics::columns()) columns.push_back(column);
   for (const PartOutputs* part : simulation.outputParts())
     for (const auto& column : part->metricColumns()) columns.push_back(column);
   return columns;
 }
 
-void RunRecorder::metricsValues(const Simulation& simulation, double* values) {
+void RunRecorder::metricsValues(const Simulation& simulation, EvaluationMetrics* evaluation, double* values) {
   const SimulationState& s = simulation.state();
   const RowNormStats speed = rowNormStats(s.velocities_m_per_s);
   const RowNormStats target_speed = rowNormStats(s.velocity_targets_m_per_s);
@@ -217,6 +229,13 @@ void RunRecorder::metricsValues(const Simulation& simulation, double* values) {
                                          static_cast<double>(contacts.touching_pairs), contacts.max_penetration_m};
   std::copy(common, common + kCommonMetrics, values);
   std::size_t column = kCommonMetrics;
+  if (evaluation) {
+    // contacts and max_overlap by position (Box2D's own go to engine_contacts, engine_max_overlap).
+    evaluation->sample(s, contacts, values + column);
+    values[7] = evaluation->overlaps().contacts;
+    values[8] = evaluation->overlaps().max_overlap_m;
+    column += EvaluationMetrics::kColumnCount;
+  }
   for (const PartOutputs* part : simulation.outputParts()) {
     part->metricValues(values + column);
     column += part->metricColumns().size();
@@ -226,23 +245,13 @@ void RunRecorder::metricsValues(const Simulation& simulation, double* values) {
 void RunRecorder::recordSample() {
   const SimulationState& s = simulation_.state();
   const Eigen::Index n = s.positions_m.rows();
-  metricsValues(simulation_, values_.data());
-  double* v = values_.data();
-  // contacts and max_overlap by position when the evaluation metrics run (Box2D's own go to
-  // engine_contacts, engine_max_overlap).
-  const engine::ContactStats engine_contacts{static_cast<int>(v[7]), v[8]};
-  if (evaluation_) {
-    evaluation_->sample(s, engine_contacts, evaluation_values_.data());
-    v[7] = evaluation_->overlaps().contacts;
-    v[8] = evaluation_->overlaps().max_overlap_m;
-  }
+  metricsValues(simulation_, evaluation_.get(), values_.data());
+  const double* v = values_.data();
   last_contacts_ = engine::ContactStats{static_cast<int>(v[7]), v[8]};
   if (const double speed = render::fieldArrowSpeed(s.vx_m_per_s, s.vy_m_per_s); speed > 0.0) arrow_speeds_.push_back(speed);
   char row[4096];
   int length = std::snprintf(row, sizeof row, "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.6f,%d,%.9g", v[0], v[1], v[2], v[3], v[4],
                              v[5], v[6], static_cast<int>(v[7]), v[8]);
-  for (const double value : evaluation_values_)
-    length += std::snprintf(row + length, sizeof row - static_cast<std::size_t>(length), ",%.9g", value);
   for (std::size_t k = kCommonMetrics; k < values_.size(); ++k)
     length += std::snprintf(row + length, sizeof row - static_cast<std::size_t>(length), ",%.9g", v[k]);
   if (length >= static_cast<int>(sizeof row) - 2) throw ContractError("metrics.csv: a row of more than 4 kB");
@@ -356,13 +365,21 @@ std::string summaryJson(const RunOutcome& outcome, const Simulation& simulation,
   const ScenarioConfig& config = m.config;
   const double loop_seconds = simulation.profile().total + outcome.outputs_seconds;
   const engine::ContactStats contacts = recorder.lastContacts();
+  // A period abandoned midway left its estimate half made: the figures that read it are null.
+  const double kUnknown = std::numeric_limits<double>::quiet_NaN();
+  const bool estimate_current = !outcome.stopped_mid_period;
   JsonObject summary;
   summary.add("scenario", outcome.scenario)
       .add("version", swarmfieldVersion())
       .add("git_commit", swarmfieldGitCommit())
-      .add("interrupted", outcome.interrupted)
-      .add("l2_error_initial", outcome.l2_initial)
-      .add("l2_error_final", s.l2_error)
+      .add("interrupted", outcome.interrupted);
+  if (outcome.stopped_mid_period)
+    summary.add("stopped_mid_period", true)
+        .add("stopped_mid_period_note", "the interrupt abandoned a long control period midway: positions are where the "
+                                        "physics stopped; the estimate figures are null (metrics.csv's last row has "
+                                        "the last complete ones)");
+  summary.add("l2_error_initial", outcome.l2_initial)
+      .add("l2_error_final", estimate_current ? s.l2_error : kUnknown)
       .add("simulated_seconds", s.time_s)
       .add("steps", s.steps)
       .add("wall_seconds", outcome.wall_seconds)
@@ -383,8 +400,10 @@ std::string summaryJson(const RunOutcome& outcome, const Simulation& simulation,
       .add("cap_density_per_m2", m.packing.cap_density_per_m2)
       .add("feasible", m.packing.feasible)
       .add("capped", config.feasible_target && !m.packing.feasible)
-      .add("l2_error_final_vs_uncapped_target", control::l2Distance(m.grid, s.p_hat, m.p_star_uncapped))
-      .add("l2_error_final_vs_capped_target", control::l2Distance(m.grid, s.p_hat, m.p_star_capped))
+      .add("l2_error_final_vs_uncapped_target",
+           estimate_current ? control::l2Distance(m.grid, s.p_hat, m.p_star_uncapped) : kUnknown)
+      .add("l2_error_final_vs_capped_target",
+           estimate_current ? control::l2Distance(m.grid, s.p_hat, m.p_star_capped) : kUnknown)
       .add("contacts_final", contacts.touching_pairs)
       .add("max_overlap_final_m", contacts.max_penetration_m);
   summary.add("packing", packing);

@@ -1,43 +1,94 @@
 // plant box2d: disc robots in Box2D, each following its velocity target with a PD tracker. The
 // actuator noise is a force disturbance calibrated with the tracker's kp (docs/engine.md), so the
-// tracker and the noise live here together.
+// tracker and the noise live here together. physics-regions = 1 is one engine::World; K >= 2 (or
+// auto) is engine::PartitionedWorld: K strips stepped in parallel, the same tracker and stages.
+#include <swarm/common/format.hpp>
+#include <swarm/common/parallel.hpp>
+#include <swarm/common/stop.hpp>
 #include <swarm/control/pd_tracker.hpp>
+#include <swarm/engine/partitioned_world.hpp>
 #include <swarm/engine/placement.hpp>
 #include <swarm/engine/world.hpp>
 #include <swarm/scenario/builtin_parts.hpp>
+#include <swarm/scenario/outputs.hpp>
 #include <swarm/scenario/registry.hpp>
 #include <swarm/scenario/simulation.hpp>
 
 #include <algorithm>
 #include <memory>
+#include <numeric>
+#include <type_traits>
 
 namespace swarm::scenario {
 namespace {
 
+constexpr int kMaxBox2dStepsPerSubstep = 1000;
+
+// The description the plant's world is built from, and the robots' start, placed on it.
+struct Box2dSetup {
+  engine::WorldDescription description;
+  PointArray start;
+};
+
+Box2dSetup placeRobots(const PlantBuildContext& context) {
+  const ScenarioConfig& c = context.config;
+  const Box2dPlantParams& p = c.params<Box2dPlantParams>();
+  Box2dSetup setup;
+  setup.description = context.model.world;
+  setup.description.noise = engine::ActuatorNoise{c.sigma_m2_per_s, p.kp_per_s};
+  setup.description.solver = engine::SolverSettings{c.velocity_iterations, c.position_iterations};
+  engine::validateDescription(setup.description);
+  const control::Grid& grid = context.model.grid;
+  const GridField& density = context.initial_density;
+  const engine::PlacementDensity placement = [&grid, &density](const Vec2& q) {
+    const int ix = std::clamp(static_cast<int>(q.x() / grid.dx()), 0, grid.nx - 1);
+    const int iy = std::clamp(static_cast<int>(q.y() / grid.dy()), 0, grid.ny - 1);
+    return density(iy, ix);
+  };
+  // Positions from a file (--initial file:PATH) were checked by the factory with the engine's rules.
+  setup.start = context.initial_positions
+                    ? *context.initial_positions
+                    : engine::sampleRobotPositions(setup.description, placement, context.placement_rng);
+  return setup;
+}
+
+std::string jsonArray(const std::vector<double>& values) {
+  std::string text = "[";
+  for (std::size_t i = 0; i < values.size(); ++i) text += (i == 0 ? "" : ", ") + jsonNumber(values[i]);
+  return text + "]";
+}
+
+// WorldT: engine::World or engine::PartitionedWorld (the same interface).
+template <class WorldT>
 class Box2dPlant final : public Plant {
  public:
-  explicit Box2dPlant(const PlantBuildContext& context) {
+  Box2dPlant(const PlantBuildContext& context, std::unique_ptr<WorldT> world) : world_(std::move(world)) {
     const ScenarioConfig& c = context.config;
-    const SimulationModel& m = context.model;
     const Box2dPlantParams& p = c.params<Box2dPlantParams>();
     gains_ = control::PdGains{p.kp_per_s, p.kd};
-    control::validateGains(gains_, c.substepSeconds());
-    engine::WorldDescription description = m.world;
-    description.noise = engine::ActuatorNoise{c.sigma_m2_per_s, p.kp_per_s};
-    description.solver = engine::SolverSettings{c.velocity_iterations, c.position_iterations};
-    engine::validateDescription(description);
-
-    const control::Grid& grid = m.grid;
-    const GridField& density = context.initial_density;
-    const engine::PlacementDensity placement = [&grid, &density](const Vec2& q) {
-      const int ix = std::clamp(static_cast<int>(q.x() / grid.dx()), 0, grid.nx - 1);
-      const int iy = std::clamp(static_cast<int>(q.y() / grid.dy()), 0, grid.ny - 1);
-      return density(iy, ix);
+    const SimulationModel& m = context.model;
+    // The noise's velocity spread, not only the command, must stay inside Box2D's per-step clamp.
+    const int parts = world_->box2dStepsPerSubstep(c.substepSeconds());
+    const auto noise = [&] {
+      return "sigma = " + formatDouble(c.sigma_m2_per_s) + " m^2/s with kp = " + formatDouble(p.kp_per_s) +
+             " 1/s moves robots of radius " + formatNumber(m.world.robots.front().radius_m) + " m up to " +
+             formatWith("%.3g", world_->noiseSpeedBound()) + " m/s: ";
     };
-    const PointArray start = context.initial_positions
-                                 ? *context.initial_positions
-                                 : engine::sampleRobotPositions(description, placement, context.placement_rng);
-    world_ = std::make_unique<engine::World>(description, start, context.streamSeed(kActuatorNoiseStream));
+    if (parts > kMaxBox2dStepsPerSubstep)
+      throw InputError(noise() + "Box2D would need " + std::to_string(parts) + " steps per substep (at most " +
+                       std::to_string(kMaxBox2dStepsPerSubstep) + "); use larger robots, less noise or the ideal plant");
+    if constexpr (std::is_same_v<WorldT, engine::PartitionedWorld>) {
+      if (parts > 1)
+        throw InputError(noise() + "each substep needs " + std::to_string(parts) +
+                         " Box2D steps, which physics-regions >= 2 does not do (its strips take one step a substep); "
+                         "use physics-regions = 1, larger robots or less noise");
+    }
+    if (parts > 1)
+      context.warnings.push_back("the actuator noise (sigma = " + formatDouble(c.sigma_m2_per_s) + " m^2/s, kp = " +
+                                 formatDouble(p.kp_per_s) + " 1/s) moves these small robots up to " +
+                                 formatWith("%.3g", world_->noiseSpeedBound()) + " m/s: each substep is stepped as " +
+                                 std::to_string(parts) + " Box2D steps (that many times the physics cost), so Box2D's "
+                                 "per-step translation limit does not cut the noise");
     mass_kg_ = m.mass_kg;
     max_force_N_ = m.mass_kg * p.max_accel_m_per_s2;
     substeps_ = c.substeps;
@@ -49,7 +100,9 @@ class Box2dPlant final : public Plant {
   PlantTraits traits() const override { return PlantTraits{true, false, false}; }
 
   void step(const PointArray& velocity_targets_m_per_s, double /*dt_s*/, SwarmState& state, StageTimer& timer) override {
+    const PhaseStopCheck stop("the physics of a control period");  // a million bodies take seconds a period
     for (int sub = 0; sub < substeps_; ++sub) {
+      if (sub > 0) stop.throwIfDue();
       control::computeTrackerForces(gains_, mass_kg_, max_force_N_, velocity_targets_m_per_s, world_->velocities(),
                                     substep_s_, tracker_, state.forces_N);
       timer.finished(Stage::Tracker);
@@ -70,16 +123,95 @@ class Box2dPlant final : public Plant {
   }
   double engineStepSeconds() const override { return world_->box2dStepSeconds(); }
 
-  const ScalarArray& maxForces() const { return max_force_N_; }
+  // How the plant ran: the physics regions used and the partition's figures.
+  void writeSummary(JsonObject& summary, const RunHistory& /*history*/) const override {
+    if constexpr (std::is_same_v<WorldT, engine::PartitionedWorld>) {
+      const engine::PartitionStats& s = world_->stats();
+      const double simulated_s = static_cast<double>(s.substeps) * substep_s_;
+      JsonObject partition;
+      partition.add("axis", s.axis == 0 ? "x" : "y")
+          .addRaw("cuts_m", jsonArray(s.cuts_m))
+          .add("ghost_margin_m", s.ghost_margin_m)
+          .add("ghost_mode", s.ghosts == engine::GhostMode::Kinematic ? "kinematic" : "dynamic")
+          .add("mean_ghosts", s.substeps > 0 ? static_cast<double>(s.ghost_substeps) / s.substeps : 0.0)
+          .add("migrations", s.migrations)
+          .add("migrations_per_s", simulated_s > 0 ? s.migrations / simulated_s : 0.0)
+          .add("rebalances", s.rebalances)
+          .add("rebalance_moves", s.rebalance_moves)
+          .add("ghosts_created", s.ghosts_created)
+          .add("parallel_wall_s", s.parallel_wall_s)
+          .add("serial_s", s.serial_s)
+          .addRaw("region_step_s", jsonArray(s.region_step_s))
+          .addRaw("region_exchange_s", jsonArray(s.region_exchange_s))
+          .add("region_step_max_s", *std::max_element(s.region_step_s.begin(), s.region_step_s.end()))
+          .add("region_step_sum_s", std::accumulate(s.region_step_s.begin(), s.region_step_s.end(), 0.0))
+          .add("region_exchange_sum_s", std::accumulate(s.region_exchange_s.begin(), s.region_exchange_s.end(), 0.0))
+          .add("region_cpu_sum_s", std::accumulate(s.region_cpu_s.begin(), s.region_cpu_s.end(), 0.0))
+          .add("region_step_cpu_sum_s", std::accumulate(s.region_step_cpu_s.begin(), s.region_step_cpu_s.end(), 0.0))
+          .add("critical_cpu_s", s.critical_cpu_s);
+      summary.add("physics_regions", s.regions).add("partition", partition);
+    } else {
+      summary.add("physics_regions", 1);
+    }
+  }
 
  private:
-  std::unique_ptr<engine::World> world_;
+  std::unique_ptr<WorldT> world_;
   control::PdGains gains_;
   control::PdTrackerState tracker_;
   ScalarArray mass_kg_, max_force_N_;
   int substeps_ = 1;
   double substep_s_ = 0.0;
 };
+
+std::unique_ptr<Plant> buildBox2dPlant(const PlantBuildContext& context) {
+  const Box2dPlantParams& p = context.config.params<Box2dPlantParams>();
+  control::validateGains(control::PdGains{p.kp_per_s, p.kd}, context.config.substepSeconds());
+  Box2dSetup setup = placeRobots(context);
+  const std::uint64_t noise_seed = context.streamSeed(kActuatorNoiseStream);
+  const int regions = p.physics_regions == kAutoRegions
+                          ? engine::PartitionedWorld::autoRegions(setup.description, defaultThreadCount())
+                          : p.physics_regions;
+  if (regions == 1)  // today's plant, bit for bit: one World, one noise stream in robot order
+    return std::make_unique<Box2dPlant<engine::World>>(
+        context, std::make_unique<engine::World>(setup.description, setup.start, noise_seed));
+  engine::PartitionOptions options;
+  options.regions = regions;
+  options.ghosts = p.ghosts;
+  return std::make_unique<Box2dPlant<engine::PartitionedWorld>>(
+      context, std::make_unique<engine::PartitionedWorld>(setup.description, setup.start, noise_seed, options));
+}
+
+// "auto" or an integer in [1, PartitionedWorld::kMaxRegions].
+ParameterSpec regionsParameter() {
+  using P = Box2dPlantParams;
+  ParameterSpec spec;
+  spec.name = "physics-regions";
+  spec.help = "Box2D worlds stepped in parallel: the arena cut into strips balanced by robot count (1 = one "
+              "world; auto = one per core, at most one per " +
+              std::to_string(engine::PartitionedWorld::kAutoRobotsPerRegion) + " robots)";
+  spec.allowed = "auto or an integer in [1, " + std::to_string(engine::PartitionedWorld::kMaxRegions) + "]";
+  spec.parse = [allowed = spec.allowed](ScenarioConfig& c, const std::string& text) {
+    const auto first = text.find_first_not_of(" \t");
+    const auto last = text.find_last_not_of(" \t");
+    const std::string value = first == std::string::npos ? "" : text.substr(first, last - first + 1);
+    if (value == "auto") {
+      c.params<P>().physics_regions = kAutoRegions;
+      return;
+    }
+    try {
+      c.params<P>().physics_regions =
+          static_cast<int>(parseIntegerInRange(value, 1, engine::PartitionedWorld::kMaxRegions));
+    } catch (const InputError&) {
+      throw InputError("not auto or an integer in range; allowed: " + allowed);
+    }
+  };
+  spec.format = [](const ScenarioConfig& c) {
+    const int k = c.params<P>().physics_regions;
+    return k == kAutoRegions ? quoteToml("auto") : std::to_string(k);
+  };
+  return spec;
+}
 
 }  // namespace
 
@@ -88,17 +220,27 @@ void registerBox2dPlant(PartRegistry& registry) {
   r.name = "box2d";
   r.description = "disc robots with collisions (Box2D), each tracking its target with a PD controller";
   r.bodies = true;
-  r.bytes_per_robot = 1200.0;  // the loop's state plus a body with its fixture, proxy and contacts
+  // The loop's state plus a body with its fixture, proxy and contacts. Peak RSS slope between 10,000
+  // and 60,000 robots (issue 17): 0.73 kB a robot sparse (area fraction 0.016), 1.12 kB at 0.4 (0.25
+  // contacts a robot); a settled crowd has several contacts a robot, so the guard takes 1.5 kB.
+  r.bytes_per_robot = 1500.0;
   using P = Box2dPlantParams;
   r.params<P>()
       .number("kp", "1/s", "PD tracker proportional gain", &P::kp_per_s, Range::positive())
       .number("kd", "", "PD tracker derivative gain", &P::kd, Range::between(0, 0.99))
-      .number("max-accel", "m/s^2", "tracker force limit per unit mass", &P::max_accel_m_per_s2, Range::positive(true));
+      .number("max-accel", "m/s^2", "tracker force limit per unit mass", &P::max_accel_m_per_s2, Range::positive(true))
+      .add(regionsParameter())
+      .option("physics-ghosts",
+              "with physics-regions >= 2, the copies of robots near a cut in the next strip: dynamic (pushed and "
+              "pushing, the pair solved in both worlds) or kinematic (moving with the robot, not pushed)",
+              &P::ghosts, "ghost mode",
+              std::vector<std::pair<std::string, engine::GhostMode>>{{"dynamic", engine::GhostMode::Dynamic},
+                                                                     {"kinematic", engine::GhostMode::Kinematic}});
   r.validate = [](const ScenarioConfig& c, std::vector<std::string>&) {
     const P& p = c.params<P>();
     control::validateGains(control::PdGains{p.kp_per_s, p.kd}, c.substepSeconds());
   };
-  r.build = [](const PlantBuildContext& context) { return std::make_unique<Box2dPlant>(context); };
+  r.build = buildBox2dPlant;
   registry.add(std::move(r));
 }
 

@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include "../common/thread_count_guard.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -198,9 +200,10 @@ TEST(SlicedWasserstein, SameForAnyThreadCountAndAllocatesNothing) {
   const PointArray x = samplesOf(grid, p, 300000, 5);
   SlicedWasserstein sw(grid, 300000);
   sw.setTarget(p);
-  setDefaultThreadCount(1);
+  test::ThreadCountGuard threads;
+  threads.set(1);
   const double one = sw.distance(x);
-  setDefaultThreadCount(3);
+  threads.set(3);
   const double three = sw.distance(x);
   EXPECT_EQ(one, three);
   EXPECT_EQ(test::countAllocations([&] {
@@ -208,7 +211,6 @@ TEST(SlicedWasserstein, SameForAnyThreadCountAndAllocatesNothing) {
               sw.distance(x);
             }),
             0u);
-  setDefaultThreadCount(defaultThreadCount());
 }
 
 TEST(SlicedWasserstein, RefusesABadTarget) {

@@ -5,9 +5,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <numbers>
+#include <ostream>
 #include <vector>
 
 namespace swarm::scenario {
@@ -35,19 +38,25 @@ double logSlope(const std::vector<double>& t, const std::vector<double>& y) {
 }
 
 // Theorem 2: with the exact density the error obeys a heat equation with diffusivity alpha, so a
-// deviation from uniform that is one Neumann eigenmode, cos(pi x), decays at alpha * pi^2.
+// deviation from uniform that is one Neumann eigenmode, cos(pi x), decays at alpha * pi^2, whatever
+// sigma is: the law's grad(sigma p_hat) term cancels the robots' own diffusion sigma Laplacian(p).
 // Ideal mode with N = 40,000 makes the estimated density close to exact. Two measurements:
 //  - the projection of p_hat - p_star on the mode: KDE noise averages out over the whole grid
 //    (std ~ 1/sqrt(N) ~ 0.005 against an amplitude that starts at 0.5), so 5% is justified;
 //  - the L2 error, with the KDE noise floor (measured in an open-loop uniform run of the same
 //    N) removed in quadrature; over a window where the signal stays >= 3x the floor, 10%.
-TEST(Theory, SingleEigenmodeDecaysAtAlphaTimesLambda1) {
+struct EigenmodeRates {
+  double predicted, projection, l2;
+};
+
+EigenmodeRates measureEigenmodeRates(double sigma_m2_per_s, int robots) {
   ScenarioConfig c = shortRun("ideal");
-  c.robots = 40000;
+  c.robots = robots;
   c.target = "cosine:1,0,0.5";
   c.target_smoothing_m = 0.0;
   c.max_speed_m_per_s = std::numeric_limits<double>::infinity();
   c.duration_s = 4.0;
+  c.sigma_m2_per_s = sigma_m2_per_s;
 
   // Noise floor: uniform swarm, uniform target, no control.
   ScenarioConfig null_config = c;
@@ -81,59 +90,135 @@ TEST(Theory, SingleEigenmodeDecaysAtAlphaTimesLambda1) {
     times.push_back(s.time_s);
     projection.push_back(std::abs(coefficient));
     l2_signal.push_back(std::sqrt(std::max(s.l2_error * s.l2_error - floor_squared, 1e-30)));
-    ASSERT_GT(l2_signal.back(), 3.0 * std::sqrt(floor_squared)) << "window reaches the noise floor at t = " << s.time_s;
+    EXPECT_GT(l2_signal.back(), 3.0 * std::sqrt(floor_squared)) << "window reaches the noise floor at t = " << s.time_s;
   }
-  const double predicted = c.params<FeedbackLawParams>().alpha_m2_per_s * std::numbers::pi * std::numbers::pi;
-  const double projection_rate = -logSlope(times, projection);
-  const double l2_rate = -logSlope(times, l2_signal);
-  RecordProperty("predicted_rate", std::to_string(predicted));
-  RecordProperty("projection_rate", std::to_string(projection_rate));
-  RecordProperty("l2_rate", std::to_string(l2_rate));
-  std::printf("predicted %.4f/s, projection %.4f/s, L2 %.4f/s (floor %.4f)\n", predicted, projection_rate, l2_rate,
-              std::sqrt(floor_squared));
-  EXPECT_NEAR(projection_rate / predicted, 1.0, 0.05);
-  EXPECT_NEAR(l2_rate / predicted, 1.0, 0.10);
+  const EigenmodeRates rates{c.params<FeedbackLawParams>().alpha_m2_per_s * std::numbers::pi * std::numbers::pi,
+                            -logSlope(times, projection), -logSlope(times, l2_signal)};
+  ::testing::Test::RecordProperty("predicted_rate", std::to_string(rates.predicted));
+  ::testing::Test::RecordProperty("projection_rate", std::to_string(rates.projection));
+  ::testing::Test::RecordProperty("l2_rate", std::to_string(rates.l2));
+  std::printf("sigma %.4g m^2/s: predicted %.4f/s, projection %.4f/s, L2 %.4f/s (floor %.4f)\n", sigma_m2_per_s,
+              rates.predicted, rates.projection, rates.l2, std::sqrt(floor_squared));
+  return rates;
 }
 
-// Fig. 1b: the error falls from its initial value to a small neighbourhood and stays there.
-void expectConvergence(std::string physics, double max_final_ratio) {
+TEST(Theory, SingleEigenmodeDecaysAtAlphaTimesLambda1) {
+  const EigenmodeRates rates = measureEigenmodeRates(ScenarioConfig().sigma_m2_per_s, 40000);  // the paper's 0.0005
+  EXPECT_NEAR(rates.projection / rates.predicted, 1.0, 0.05);
+  EXPECT_NEAR(rates.l2 / rates.predicted, 1.0, 0.10);
+}
+
+// At the paper's sigma / alpha = 1.7% the sigma term moves the rate by ~3%, inside the tolerance
+// above. With sigma = alpha / 2 it decides the outcome: a law without grad(sigma p_hat) gives
+// p_t = (alpha + sigma) Laplacian(p) - alpha Laplacian(p*), which relaxes to the blend
+// (alpha p* + sigma) / (alpha + sigma), so the mode's amplitude would fall from 0.5 only to
+// 0.5 sigma / (alpha + sigma) = 1/6, at (alpha + sigma) pi^2: over this window its log slope
+// is ~0.64 alpha pi^2 (computed from that solution; seen: 0.63 with the term dropped from the
+// field), against 1 for the paper's law.
+// The mode's fluctuations grow with sigma / alpha: at 40,000 robots the projection rate spread over
+// seeds 1-3 was 0.952-1.027 of alpha pi^2, too wide for 5%; at 160,000 robots (seeds 1-4) it is
+// 0.974-0.987, >= 2.6% inside the tolerance. (Part of the ~2% shortfall is the estimate's own: the
+// law sees the mode damped by the kernel, exp(-h^2 pi^2 / 2) = 0.990, which leaves the error a small
+// steady offset and lowers this slope by ~1%.)
+TEST(Theory, SigmaTermCancelsTheRobotsDiffusion) {
+  const double alpha = ScenarioConfig().params<FeedbackLawParams>().alpha_m2_per_s;
+  const EigenmodeRates rates = measureEigenmodeRates(0.5 * alpha, 160000);
+  EXPECT_NEAR(rates.projection / rates.predicted, 1.0, 0.05);
+  EXPECT_NEAR(rates.l2 / rates.predicted, 1.0, 0.10);
+}
+
+// Fig. 1b on the paper's transport (1,024 robots, uniform to two blobs, seed 1): the error decays at a
+// rate set by alpha, then stays on a plateau. Both checks tell a working controller from one with a
+// wrong gain; the bands come from 6 seeds x 2 plants (transport --seed 1..6, 20 s):
+//  - Early rate: least-squares slope of log L2 over t in [1, 4] s (the error falls from ~0.28 to
+//    ~0.06 of its initial value, >= 2.5x the plateau; the first second is dominated by the fast
+//    high modes and the speed limit). Theorem 2 gives alpha lambda_1 (lambda_1 = pi^2 on the unit
+//    square) as the slowest mode's rate, a lower bound for exact densities; the two-blob error is
+//    mostly higher modes, and the measured rate is 1.60-1.71 alpha lambda_1 (ideal 0.473-0.507/s,
+//    box2d 0.479-0.492/s). Band [1.3, 2.0] alpha lambda_1: >= 17% from every measured value. With
+//    alpha / 2 the rate is 0.97-1.01 alpha lambda_1, with alpha / 10 0.54-0.56, with 2 alpha 2.4.
+//  - Plateau: mean L2 over 15-20 s against the initial error: measured 0.0234-0.0244 (ideal) and
+//    0.0308-0.0322 (box2d); bounds 1.25x the largest, 0.030 and 0.040. alpha / 2 ends at 0.033 and
+//    0.054, alpha / 10 at 0.196 and 0.242.
+void expectConvergence(std::string physics, double max_plateau_ratio) {
   ScenarioConfig c = shortRun(physics);
   c.duration_s = 20.0;
   Simulation simulation(c);
   const double initial = simulation.state().l2_error;
-  std::vector<double> late;
+  std::vector<double> late, early_t, early_e;
   const int steps = static_cast<int>(std::lround(c.duration_s / c.dt_s));
   for (int k = 0; k < steps; ++k) {
     simulation.advance();
-    ASSERT_TRUE(std::isfinite(simulation.state().l2_error));
-    if (simulation.state().time_s >= 15.0) late.push_back(simulation.state().l2_error);
+    const double t = simulation.state().time_s, e = simulation.state().l2_error;
+    ASSERT_TRUE(std::isfinite(e));
+    if (t >= 1.0 - 1e-9 && t <= 4.0 + 1e-9) {
+      early_t.push_back(t);
+      early_e.push_back(e);
+    }
+    if (t >= 15.0) late.push_back(e);
   }
   double late_mean = 0.0, late_max = 0.0;
   for (double e : late) {
     late_mean += e / late.size();
     late_max = std::max(late_max, e);
   }
-  std::printf("initial %.4f, final %.4f, mean(15-20 s) %.4f, max(15-20 s) %.4f\n", initial,
-              simulation.state().l2_error, late_mean, late_max);
-  EXPECT_LT(late_mean, max_final_ratio * initial);
+  const double alpha_lambda1 = c.params<FeedbackLawParams>().alpha_m2_per_s * std::numbers::pi * std::numbers::pi;
+  const double rate = -logSlope(early_t, early_e);
+  std::printf("initial %.4f, rate(1-4 s) %.4f/s = %.3f alpha lambda_1, plateau mean(15-20 s) %.4f = %.4f initial, "
+              "max %.4f\n",
+              initial, rate, rate / alpha_lambda1, late_mean, late_mean / initial, late_max);
+  ::testing::Test::RecordProperty("rate_over_alpha_lambda1", std::to_string(rate / alpha_lambda1));
+  ::testing::Test::RecordProperty("plateau_over_initial", std::to_string(late_mean / initial));
+  EXPECT_GE(rate, 1.3 * alpha_lambda1) << "decays too slowly for alpha";
+  EXPECT_LE(rate, 2.0 * alpha_lambda1) << "decays too fast for alpha";
+  EXPECT_LT(late_mean, max_plateau_ratio * initial);
   EXPECT_LT(late_max, 1.5 * late_mean) << "the error does not stay bounded near its plateau";
   EXPECT_NEAR(simulation.state().mass, 1.0, 2e-3);
 }
 
-TEST(Convergence, TransportIdeal) { expectConvergence("ideal", 0.3); }
-TEST(Convergence, TransportBox2d) { expectConvergence("box2d", 0.35); }
+TEST(Convergence, TransportIdeal) { expectConvergence("ideal", 0.030); }
+TEST(Convergence, TransportBox2d) { expectConvergence("box2d", 0.040); }
 
+// Containment of whole discs, not centres: a target peaked in all four corners (cos 2 pi x cos 2 pi y)
+// of a non-square arena presses robots of two sizes into every wall. Box2D robots: every disc inside
+// the arena to 4% of the median radius, the engine's containment tolerance (4 Box2D slops of 1% of
+// the median radius; engine/world_test.cpp). Point robots have no size: their walls reflect exactly.
+// Not vacuous: in both plants robots reach each of the four walls.
 TEST(Simulation, RobotsStayInTheArena) {
   for (std::string physics : {"ideal", "box2d"}) {
     ScenarioConfig c = shortRun(physics);
     c.robots = 300;
+    c.arena_width_m = 1.2;
+    c.arena_height_m = 0.9;
+    c.grid_nx = 64;
+    c.grid_ny = 48;
+    c.target = "cosine:2,2,0.9";
+    c.fraction_b = 0.25;
+    c.radius_b_m = 0.012;
+    c.mass_b_kg = 0.04;
     Simulation simulation(c);
-    for (int k = 0; k < 100; ++k) {
+    const bool discs = simulation.plant().traits().bodies;
+    const ScalarArray r = discs ? simulation.model().radius_m : ScalarArray::Zero(c.robots);
+    const double tol = discs ? 0.04 * c.radius_m : 0.0;
+    // Per wall (left, right, bottom, top): the largest overlap of a disc with it over the run (m).
+    double overlap[4] = {-1.0, -1.0, -1.0, -1.0};
+    for (int k = 0; k < 150; ++k) {
       simulation.advance();
       const PointArray& p = simulation.state().positions_m;
-      ASSERT_GE(p.minCoeff(), 0.0);
-      ASSERT_LE(p.col(0).maxCoeff(), c.arena_width_m);
-      ASSERT_LE(p.col(1).maxCoeff(), c.arena_height_m);
+      for (int i = 0; i < c.robots; ++i) {
+        overlap[0] = std::max(overlap[0], r(i) - p(i, 0));
+        overlap[1] = std::max(overlap[1], p(i, 0) + r(i) - c.arena_width_m);
+        overlap[2] = std::max(overlap[2], r(i) - p(i, 1));
+        overlap[3] = std::max(overlap[3], p(i, 1) + r(i) - c.arena_height_m);
+      }
+    }
+    std::printf("%s: largest overlap with the left, right, bottom, top wall: %.3f %.3f %.3f %.3f median radii\n",
+                physics.c_str(), overlap[0] / c.radius_m, overlap[1] / c.radius_m, overlap[2] / c.radius_m,
+                overlap[3] / c.radius_m);
+    for (int wall = 0; wall < 4; ++wall) {
+      EXPECT_LE(overlap[wall], tol) << physics << " wall " << wall;
+      // Not vacuous: some robot came within 10% of the median radius of touching every wall.
+      EXPECT_GT(overlap[wall], -0.1 * c.radius_m) << physics << " wall " << wall;
     }
   }
 }
@@ -196,34 +281,33 @@ TEST(Simulation, SamplingFromAGridDensityFollowsIt) {
 namespace swarm::scenario {
 namespace {
 
-// Each numerical guard fires: a NaN injected after a stage stops the run at once, naming the
-// step, the stage and the robot (or grid row).
+// Each numerical guard fires: a NaN or infinity injected after a stage into any of the arrays that
+// stage produced stops the run at once, naming the step, the stage, the array and the robot (or grid
+// row). Every guarded array of Simulation::guard has a case, in each plant that produces it.
+using Inject = void (*)(SimulationState&);
 struct FaultCase {
   const char* physics;
   Stage stage;
-  const char* expected;  // substring of the message
+  Inject inject;
+  const char* array;  // the array named in the message ("non-finite <array> at ...")
+  const char* index;  // "grid row R" or "robot I"
 };
+
+void PrintTo(const FaultCase& fault, std::ostream* os) { *os << fault.physics << " " << fault.array; }
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kInf = std::numeric_limits<double>::infinity();
 
 class NumericalGuard : public ::testing::TestWithParam<FaultCase> {};
 
-TEST_P(NumericalGuard, FiresWithStepStageAndIndex) {
+TEST_P(NumericalGuard, FiresWithStepStageArrayAndIndex) {
   const FaultCase fault = GetParam();
   ScenarioConfig c;
   c.plant = fault.physics;
   c.robots = 50;
   Simulation simulation(c);
   simulation.setStageHookForTesting([&](Stage stage, SimulationState& s) {
-    if (stage != fault.stage || s.steps < 2) return;
-    const double nan = std::numeric_limits<double>::quiet_NaN();
-    switch (stage) {
-      case Stage::Kde: s.p_hat(5, 7) = nan; break;
-      case Stage::Field: s.vy_m_per_s(9, 1) = nan; break;
-      case Stage::Sampling: s.velocity_targets_m_per_s(17, 0) = nan; break;
-      case Stage::Tracker: s.forces_N(17, 1) = nan; break;
-      case Stage::Physics: s.positions_m(17, 0) = nan; break;
-      case Stage::Target:
-      case Stage::Behaviours: break;  // no guarded array
-    }
+    if (stage == fault.stage && s.steps >= 2) fault.inject(s);
   });
   simulation.advance();
   try {
@@ -233,18 +317,67 @@ TEST_P(NumericalGuard, FiresWithStepStageAndIndex) {
     const std::string message = error.what();
     EXPECT_NE(message.find("step 2"), std::string::npos) << message;
     EXPECT_NE(message.find(stageName(fault.stage)), std::string::npos) << message;
-    EXPECT_NE(message.find(fault.expected), std::string::npos) << message;
+    EXPECT_NE(message.find(std::string("non-finite ") + fault.array + " at"), std::string::npos) << message;
+    EXPECT_NE(message.find(std::string(", ") + fault.index), std::string::npos) << message;
   }
 }
 
+// Headings exist only for plants that have them; the hook gives the state some, as such a plant would.
+void nanHeading(SimulationState& s) {
+  s.headings_rad = ScalarArray::Zero(s.positions_m.rows());
+  s.headings_rad(29) = kNaN;
+}
+
 INSTANTIATE_TEST_SUITE_P(
-    EveryStage, NumericalGuard,
-    ::testing::Values(FaultCase{"box2d", Stage::Kde, "grid row 5"},
-                      FaultCase{"box2d", Stage::Field, "field vy at"},
-                      FaultCase{"box2d", Stage::Sampling, "robot 17"},
-                      FaultCase{"box2d", Stage::Tracker, "force at"},
-                      FaultCase{"box2d", Stage::Physics, "position at"},
-                      FaultCase{"ideal", Stage::Physics, "robot 17"}));
+    EveryGuardedArray, NumericalGuard,
+    ::testing::Values(
+        FaultCase{"box2d", Stage::Kde, [](SimulationState& s) { s.p_hat(5, 7) = kNaN; }, "density estimate", "grid row 5"},
+        FaultCase{"box2d", Stage::Field, [](SimulationState& s) { s.vx_m_per_s(11, 3) = kInf; }, "field vx", "grid row 11"},
+        FaultCase{"box2d", Stage::Field, [](SimulationState& s) { s.vy_m_per_s(9, 1) = kNaN; }, "field vy", "grid row 9"},
+        FaultCase{"box2d", Stage::Sampling, [](SimulationState& s) { s.velocity_targets_m_per_s(17, 0) = kNaN; },
+                  "velocity target", "robot 17"},
+        FaultCase{"box2d", Stage::Tracker, [](SimulationState& s) { s.forces_N(17, 1) = kNaN; }, "force", "robot 17"},
+        FaultCase{"box2d", Stage::Physics, [](SimulationState& s) { s.positions_m(17, 0) = kNaN; }, "position", "robot 17"},
+        FaultCase{"box2d", Stage::Physics, [](SimulationState& s) { s.velocities_m_per_s(23, 1) = -kInf; }, "velocity",
+                  "robot 23"},
+        FaultCase{"box2d", Stage::Physics, nanHeading, "heading", "robot 29"},
+        FaultCase{"ideal", Stage::Kde, [](SimulationState& s) { s.p_hat(40, 2) = kInf; }, "density estimate", "grid row 40"},
+        FaultCase{"ideal", Stage::Field, [](SimulationState& s) { s.vx_m_per_s(63, 63) = kNaN; }, "field vx", "grid row 63"},
+        FaultCase{"ideal", Stage::Field, [](SimulationState& s) { s.vy_m_per_s(0, 0) = kNaN; }, "field vy", "grid row 0"},
+        FaultCase{"ideal", Stage::Sampling, [](SimulationState& s) { s.velocity_targets_m_per_s(49, 1) = kInf; },
+                  "velocity target", "robot 49"},
+        FaultCase{"ideal", Stage::Physics, [](SimulationState& s) { s.positions_m(17, 1) = kNaN; }, "position", "robot 17"},
+        FaultCase{"ideal", Stage::Physics, nanHeading, "heading", "robot 29"}),
+    [](const ::testing::TestParamInfo<FaultCase>& info) {
+      std::string name = std::string(info.param.physics) + "_" + info.param.array;
+      std::replace(name.begin(), name.end(), ' ', '_');
+      return name;
+    });
+
+// A swarm large enough that the guards scan in several chunks (65,536 rows each): the fault in the
+// last chunk is found, and with two faults the message names the first robot.
+TEST(NumericalGuardLarge, FindsTheFirstFaultInAnyChunk) {
+  ScenarioConfig c;
+  c.plant = "ideal";
+  c.robots = 70000;
+  c.quiet = true;
+  for (const bool two : {false, true}) {
+    Simulation simulation(c);
+    simulation.setStageHookForTesting([&](Stage stage, SimulationState& s) {
+      if (stage != Stage::Physics || s.steps < 1) return;
+      s.positions_m(69999, 1) = kNaN;
+      if (two) s.positions_m(65537, 0) = kInf;
+    });
+    simulation.advance();
+    try {
+      simulation.advance();
+      ADD_FAILURE() << "no guard fired";
+    } catch (const NumericalFault& error) {
+      const std::string message = error.what();
+      EXPECT_NE(message.find(two ? "robot 65537" : "robot 69999"), std::string::npos) << message;
+    }
+  }
+}
 
 }  // namespace
 }  // namespace swarm::scenario
@@ -275,6 +408,7 @@ TEST(SimulationAllocations, AControlPeriodAllocatesNothingWithEveryBuiltInPart) 
          c.feasible_target = true;
        }},
       {"binned KDE", [](ScenarioConfig& c) { setParameter(c, "kde-method", "binned", "test"); }},
+      {"box2d 3 regions", [](ScenarioConfig& c) { setParameter(c, "physics-regions", "3", "test"); }},
   };
   for (const Case& k : cases) {
     ScenarioConfig c;

@@ -68,6 +68,7 @@ class EvaluationMetrics {
 
   // Appended to metrics.csv after every other column, in this order.
   static std::vector<std::string> columns();
+  static constexpr std::size_t kColumnCount = 6;  // columns().size(), without building the list
   // Computes every metric of the state now; values[i] for columns()[i]. Allocates nothing.
   void sample(const SimulationState& state, const engine::ContactStats& engine_contacts, double* values);
   // Position-based contacts of the last sample (the common contacts and max_overlap columns).

@@ -46,10 +46,13 @@ class RunRecorder {
 
   // The figure's and the frames' snapshot of the simulation now (copied out of its state).
   static render::Snapshot snapshot(const Simulation& simulation);
-  // The metrics.csv columns (the common ones, then each part's own) and their values now, one per
-  // column (what a sample writes; Python's Simulation.metrics()).
-  static std::vector<std::string> metricsColumns(const Simulation& simulation);
-  static void metricsValues(const Simulation& simulation, double* one_per_column);
+  // The metrics.csv columns (the common ones, the evaluation metrics', then each part's own) and
+  // their values now, one per column (what a sample writes; Python's Simulation.metrics()).
+  // evaluation (null: off) is sampled; its position-based contacts replace Box2D's in contacts and
+  // max_overlap.
+  static std::vector<std::string> metricsColumns(const Simulation& simulation,
+                                                 const EvaluationMetrics* evaluation = nullptr);
+  static void metricsValues(const Simulation& simulation, EvaluationMetrics* evaluation, double* one_per_column);
 
  private:
   void recordSample();
@@ -66,7 +69,6 @@ class RunRecorder {
   std::vector<double> sample_times_, sample_errors_;
   std::vector<double> values_;  // one per metricsColumns() column, reused at every sample
   std::unique_ptr<EvaluationMetrics> evaluation_;
-  std::vector<double> evaluation_values_;
   engine::ContactStats last_contacts_;
   std::vector<double> arrow_speeds_;  // the field's one-frame arrow scale at every sample (the figure's)
   std::size_t next_figure_ = 0;
@@ -80,6 +82,7 @@ struct RunOutcome {
   double l2_initial = 0.0;
   double wall_seconds = 0.0;
   double outputs_seconds = 0.0;  // time spent writing outputs during the loop
+  bool stopped_mid_period = false;  // an interrupt abandoned the last control period midway
 };
 
 // summary.json's text: the outcome, the final figures, the profile, every parameter, each part's
