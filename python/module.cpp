@@ -145,7 +145,11 @@ class SimulationHandle {
 
   void build() {
     config_.quiet = true;
+    evaluation_.reset();  // it reads the old simulation's model
     simulation_ = std::make_shared<sc::Simulation>(config_, sc::makeLayoutObstacles(config_));
+    // The estimator-independent metrics, as a run's recorder keeps them (evaluation-metrics).
+    if (config_.evaluation_metrics)
+      evaluation_ = std::make_unique<sc::EvaluationMetrics>(simulation_->model(), simulation_->plant().traits().bodies);
   }
 
   // Runs `periods` control periods with the GIL released; a signal (Ctrl-C) is seen after the period
@@ -192,10 +196,10 @@ class SimulationHandle {
  public:
   py::dict grid() const { return gridInfo(simulation_->model().grid); }
 
-  py::dict metrics() const {  // the metrics.csv row now
-    const std::vector<std::string> columns = sc::RunRecorder::metricsColumns(*simulation_);
+  py::dict metrics() {  // the metrics.csv row now
+    const std::vector<std::string> columns = sc::RunRecorder::metricsColumns(*simulation_, evaluation_.get());
     std::vector<double> values(columns.size());
-    sc::RunRecorder::metricsValues(*simulation_, values.data());
+    sc::RunRecorder::metricsValues(*simulation_, evaluation_.get(), values.data());
     py::dict d;
     for (std::size_t k = 0; k < columns.size(); ++k) d[py::str(columns[k])] = values[k];
     d["contacts"] = static_cast<int>(d["contacts"].cast<double>());
@@ -236,6 +240,7 @@ class SimulationHandle {
   SimulationPtr simulation_;
   py::object law_ = py::none();  // what set_controller was given last: reset keeps it
   std::unique_ptr<swarm::render::Renderer> renderer_;
+  std::unique_ptr<sc::EvaluationMetrics> evaluation_;
 };
 
 std::string toText(const py::handle& value) {

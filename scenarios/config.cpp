@@ -4,6 +4,8 @@
 
 #include <swarm/common/files.hpp>
 #include <swarm/common/format.hpp>
+#include <swarm/render/layout.hpp>
+#include <swarm/render/plots.hpp>
 #include <swarm/control/target.hpp>
 
 #include <algorithm>
@@ -255,8 +257,8 @@ std::deque<ParameterSpec> buildCoreParameterSpecs(const PartRegistry& registry) 
   add(integerParameter("robots", "", "number of robots N", coreField(&C::robots), 1, 2'000'000'000));
   add(numberParameter("radius", "m", "robot disc radius", coreField(&C::radius_m), Range::positive()));
   add(numberParameter("mass", "kg", "robot mass", coreField(&C::mass_kg), Range::positive()));
-  add(textParameter("initial", "initial distribution (target-spec grammar)", coreField(&C::initial),
-                    "a target spec such as uniform, two-blobs, ring, image:PATH", false));
+  add(textParameter("initial", "initial distribution (target-spec grammar), or file:PATH (.npy or CSV, N x 2 positions in m)", coreField(&C::initial),
+                    "a target spec such as uniform, two-blobs, ring, image:PATH, npy:PATH, csv:PATH, or file:PATH", false));
   add(numberParameter("radius-b", "m", "radius of the second robot type (mixed swarms)", coreField(&C::radius_b_m),
                       Range::positive()));
   add(numberParameter("mass-b", "kg", "mass of the second robot type", coreField(&C::mass_b_kg), Range::positive()));
@@ -272,6 +274,9 @@ std::deque<ParameterSpec> buildCoreParameterSpecs(const PartRegistry& registry) 
                       coreField(&C::obstacle_layout), {"none", "gap-wall", "pillars"}));
   add(numberParameter("gap-width", "m", "width of each gap of the gap-wall", coreField(&C::gap_width_m),
                       Range::positive()));
+  add(textParameter("obstacle-file", "a TOML file of obstacles added to the layout's: [[circle]] center, radius; "
+                    "[[box]] center, half_extents, angle (rad); [[polygon]] vertices (convex, 3 to 8) (docs/usage.md)",
+                    coreField(&C::obstacle_file), "a path, or empty for none", true));
 
   section = "time";
   add(numberParameter("duration", "s", "simulated time", coreField(&C::duration_s), Range::positive()));
@@ -305,7 +310,7 @@ std::deque<ParameterSpec> buildCoreParameterSpecs(const PartRegistry& registry) 
 
   section = "target";
   add(textParameter("target", "target density p_star spec", coreField(&C::target),
-                    "uniform, two-blobs, ring, cosine:KX,KY,AMP, image:PATH, text:WORD, ...", false));
+                    "uniform, two-blobs, ring, cosine:KX,KY,AMP, image:PATH, npy:PATH, csv:PATH, text:WORD, ...", false));
   add(numberParameter("target-smoothing", "m", "Gaussian blur std applied to the target",
                       coreField(&C::target_smoothing_m), Range::nonNegative()));
   add(numberParameter("target-floor", "", "target floor, as a fraction of the uniform density",
@@ -314,6 +319,20 @@ std::deque<ParameterSpec> buildCoreParameterSpecs(const PartRegistry& registry) 
                       "cap p_star at the hexagonal packing limit 0.9069 / (N pi r^2), excess mass "
                       "water-filled into the other cells",
                       coreField(&C::feasible_target)));
+
+  section = "evaluation (metrics.csv and summary.json, independent of the estimator)";
+  add(switchParameter("evaluation-metrics",
+                      "compute sw2_m, region_*, l2_error_reference and the contacts by position at every sample "
+                      "(false: leave them out, contacts from Box2D's list)",
+                      coreField(&C::evaluation_metrics)));
+  add(numberParameter("reference-bandwidth", "m",
+                      "KDE bandwidth of l2_error_reference, the same for every controller; 0 = 0.045 m x sqrt(arena "
+                      "area / 1 m^2)", coreField(&C::reference_bandwidth_m), Range::nonNegative()));
+  add(integerParameter("sliced-directions", "", "directions of the sliced Wasserstein distance sw2_m",
+                       coreField(&C::sliced_directions), 2, 180));
+  add(numberParameter("region-mass", "",
+                      "the target region of region_robot_fraction: p*'s highest-density level set holding this much "
+                      "of its mass", coreField(&C::region_mass_fraction), Range{0, 1, true, false, false}));
 
   section = "Box2D engine (every Box2D plant)";
   add(integerParameter("substeps", "", "physics substeps per control period", coreField(&C::substeps), 1, 1000));
@@ -350,8 +369,19 @@ std::deque<ParameterSpec> buildCoreParameterSpecs(const PartRegistry& registry) 
   };
   add(size);
 
-  add(textParameter("layout", "frame panels: swarm,density,target,field ('/' starts a row)", coreField(&C::layout),
-                    "comma-separated panels swarm, density, target, field", false));
+  ParameterSpec layout = textParameter(
+      "layout", "frame panels: auto (arranged to fill the frame), auto:PANELS, focus:PANELS, or rows like "
+      "swarm,density/target,field ('/' starts a row)", coreField(&C::layout),
+      "auto, auto:PANELS, focus:PANELS or PANELS[/PANELS...]; panels swarm, density, target, field, local", false);
+  layout.parse = [](C& c, const std::string& text) {
+    render::parseLayout(text);  // throws InputError naming the bad panel
+    c.layout = trim(text);
+  };
+  add(layout);
+  add(numberParameter("arrow-scale", "m/s",
+                      "field speed drawn one arrow step long in frames and the figure; 0 = the speed limit in frames "
+                      "(the first frame's field if unlimited), the run's median in the figure",
+                      coreField(&C::arrow_scale_m_per_s), Range::nonNegative()));
 
   ParameterSpec figure;
   figure.name = "figure-times";
@@ -377,6 +407,15 @@ std::deque<ParameterSpec> buildCoreParameterSpecs(const PartRegistry& registry) 
     return quoteToml(text);
   };
   add(figure);
+
+  ParameterSpec rows = textParameter("figure-rows", "rows of figure.png: swarm, density, target, field, error",
+                                     coreField(&C::figure_rows), "comma-separated rows swarm, density, target, field, error",
+                                     false);
+  rows.parse = [](C& c, const std::string& text) {
+    render::parseFigureRows(text);
+    c.figure_rows = trim(text);
+  };
+  add(rows);
 
   add(switchParameter("comm-graph-overlay", "draw the communication graph over the swarm panel (distributed estimators)",
                       coreField(&C::comm_graph_overlay)));
@@ -618,7 +657,12 @@ std::vector<std::string> validateConfig(const ScenarioConfig& c) {
                        formatDouble(c.duration_s) + " s)");
   control::TargetOptions initial_options;
   initial_options.parameter = "initial";
-  control::checkTargetSpec(c.initial, initial_options);
+  // file:PATH holds positions, not a density: the factory reads it and names the file and row.
+  if (c.initial.rfind("file:", 0) == 0) {
+    if (c.initial.size() == 5) throw InputError("initial 'file:': no file given (file:PATH)");
+  } else {
+    control::checkTargetSpec(c.initial, initial_options);
+  }
   // The chosen parts' own relations (unknown names were refused when parsed; a config built in code
   // may still name one that is not registered: InputError listing the registered ones).
   const PartRegistry& registry = PartRegistry::instance();

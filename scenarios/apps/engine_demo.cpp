@@ -2,7 +2,7 @@
 // Prints, every simulated second: time, mean distance to the centre, touching contacts,
 // max penetration / radius, and the mean wall time per Box2D step.
 //
-//   engine_demo [--robots N] [--seconds S] [--radius-m R] [--arena-m L] [--sigma S] [--seed K]
+//   engine_demo [--robots N] [--seconds S] [--radius-m R] [--arena-m L] [--sigma S] [--seed K] [--version]
 //
 // The arena defaults to 1 m for N <= 1000 and grows as sqrt(N / 1000) beyond, so the disc area
 // fraction stays at the N = 1000 value (0.079 for 5 mm robots) and N = 10000 can be placed.
@@ -12,6 +12,7 @@
 #include <swarm/scenario/config.hpp>
 #include <swarm/scenario/outputs.hpp>
 #include <swarm/scenario/run.hpp>
+#include <swarm/scenario/version.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -66,7 +67,7 @@ std::vector<DemoOption> demoOptions() {
 std::string usage() {
   Options defaults;
   std::string text =
-      "usage: engine_demo [--robots N] [--seconds S] [--radius-m R] [--arena-m L] [--sigma S] [--seed K]\n\n"
+      "usage: engine_demo [--robots N] [--seconds S] [--radius-m R] [--arena-m L] [--sigma S] [--seed K] [--version]\n\n"
       "The engine alone: disc robots driven toward the arena centre by the PD tracker, so they crowd.\n"
       "Prints, every simulated second: time, mean distance to the centre, touching contacts, max\n"
       "penetration / radius, and the mean wall time per Box2D step.\n\n";
@@ -185,6 +186,11 @@ int run(const Options& options) {
 
 int main(int argc, char** argv) {
   return sc::runProgram("engine_demo", [&] {
+    for (int i = 1; i < argc; ++i)
+      if (std::string(argv[i]) == "--version") {
+        sc::writeToStdout(sc::versionLine("engine_demo") + "\n");
+        return sc::kExitOk;
+      }
     bool help = false;
     const Options options = parseOptions(argc, argv, &help);
     if (help) {

@@ -45,7 +45,10 @@ Box2dSetup placeRobots(const PlantBuildContext& context) {
     const int iy = std::clamp(static_cast<int>(q.y() / grid.dy()), 0, grid.ny - 1);
     return density(iy, ix);
   };
-  setup.start = engine::sampleRobotPositions(setup.description, placement, context.placement_rng);
+  // Positions from a file (--initial file:PATH) were checked by the factory with the engine's rules.
+  setup.start = context.initial_positions
+                    ? *context.initial_positions
+                    : engine::sampleRobotPositions(setup.description, placement, context.placement_rng);
   return setup;
 }
 

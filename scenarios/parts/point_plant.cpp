@@ -19,18 +19,22 @@ class PointPlant final : public Plant {
  public:
   explicit PointPlant(const PlantBuildContext& context) : world_description_(context.model.world) {
     const SimulationModel& m = context.model;
+    // Positions from a file (--initial file:PATH) were checked against the obstacles by the factory.
     PointArray start =
-        samplePointsFromGrid(m.grid, context.initial_density, context.config.robots, context.placement_rng);
+        context.initial_positions
+            ? *context.initial_positions
+            : samplePointsFromGrid(m.grid, context.initial_density, context.config.robots, context.placement_rng);
     if (!m.world.obstacles.empty()) {
       markCellsNearObstacles(m.grid);
-      for (Eigen::Index i = 0; i < start.rows(); ++i) {
-        for (int attempt = 0; insideObstacle(start(i, 0), start(i, 1)); ++attempt) {
-          if (attempt == kMaxPlacementAttempts)
-            throw InputError("plant 'ideal': found no free spot outside the obstacles for robot " + std::to_string(i) +
-                             " in " + std::to_string(kMaxPlacementAttempts) + " draws from the initial density");
-          start.row(i) = samplePointsFromGrid(m.grid, context.initial_density, 1, context.placement_rng).row(0);
+      if (!context.initial_positions)
+        for (Eigen::Index i = 0; i < start.rows(); ++i) {
+          for (int attempt = 0; insideObstacle(start(i, 0), start(i, 1)); ++attempt) {
+            if (attempt == kMaxPlacementAttempts)
+              throw InputError("plant 'ideal': found no free spot outside the obstacles for robot " + std::to_string(i) +
+                               " in " + std::to_string(kMaxPlacementAttempts) + " draws from the initial density");
+            start.row(i) = samplePointsFromGrid(m.grid, context.initial_density, 1, context.placement_rng).row(0);
+          }
         }
-      }
       previous_m_ = start;
     }
     world_ = std::make_unique<engine::PointWorld>(m.world.arena, start, context.config.sigma_m2_per_s,

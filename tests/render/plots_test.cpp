@@ -12,6 +12,7 @@
 #include "demo_snapshot.hpp"
 #include "swarm/common/types.hpp"
 #include "swarm/render/layout.hpp"
+#include "swarm/render/line_plot.hpp"
 #include "swarm/render/png_writer.hpp"
 #include "swarm/render/renderer.hpp"
 
@@ -131,18 +132,76 @@ TEST(ErrorPlot, WritesAPng) {
 TEST(SnapshotFigure, OneColumnPerSnapshot) {
   std::vector<Snapshot> snaps;
   for (double t : {0.0, 2.0, 8.0}) snaps.push_back(testing::makeDemoSnapshot(300, t, false, 32));
-  const Image fig = drawSnapshotFigure(snaps, 128);
-  EXPECT_EQ(fig.width, 3 * 128);
-  EXPECT_GT(fig.height, 3 * 128);
+  const Image three = drawSnapshotFigure(snaps, 128);
+  snaps.pop_back();
+  const Image two = drawSnapshotFigure(snaps, 128);
+  // A column is a panel and a gap; the margins (row names, ticks, colour bars) are there once.
+  EXPECT_GT(three.width - two.width, 128);
+  EXPECT_LT(three.width - two.width, 128 + 20);
+  EXPECT_GT(three.height, 3 * 128);
   EXPECT_THROW(drawSnapshotFigure({}, 128), InputError);
 }
 
+// Writes the pictures these tests draw, to look at: SWARM_RENDER_PREVIEW_DIR=/tmp/p ./render_tests --gtest_filter=*Preview*
+TEST(Preview, WritesPicturesToLookAt) {
+  const char* dir = std::getenv("SWARM_RENDER_PREVIEW_DIR");
+  if (dir == nullptr || *dir == 0) GTEST_SKIP() << "SWARM_RENDER_PREVIEW_DIR not set";
+  const std::string out = dir;
+  std::filesystem::create_directories(out);
+  // A narrow range (1.4 .. 2.7) with switches, and a wide one.
+  std::vector<double> t, narrow, wide;
+  for (int i = 0; i <= 300; ++i) {
+    t.push_back(i * 0.1);
+    narrow.push_back(1.4 + 1.3 * std::exp(-i * 0.02) + (i > 100 && i < 200 ? 0.5 * std::exp(-(i - 100) * 0.05) : 0.0));
+    wide.push_back(1.7 * std::exp(-i * 0.05) + 0.05 + (i >= 100 ? 1.5 * std::exp(-(i - 100) * 0.08) : 0.0));
+  }
+  ErrorPlotOptions e;
+  e.title = "relay: L2 error";
+  e.switch_times_s = {10.0, 20.0};
+  writeErrorPlot(out + "/error_narrow.png", t, narrow, e);
+  writeErrorPlot(out + "/error_wide.png", t, wide, e);
+  std::vector<Snapshot> snaps;
+  for (double time : {0.0, 2.0, 5.0, 20.0}) snaps.push_back(testing::makeDemoSnapshot(1024, time, true, 64));
+  FigureOptions f;
+  f.rows = {FigureRow::Swarm, FigureRow::Density, FigureRow::Target, FigureRow::Field, FigureRow::Error};
+  f.error_t_s = t;
+  f.error_values = wide;
+  f.switch_times_s = {10.0};
+  writeSnapshotFigure(out + "/figure.png", snaps, f);
+  Layout layout = parseLayout("auto");
+  layout.scales.speed_max_m_per_s = 0.5;
+  layout.scales.arrow_speed_m_per_s = 0.5;
+  for (const auto& [w, h] : {std::pair{1920, 1080}, {960, 540}, {1080, 1920}, {1080, 1080}}) {
+    Renderer renderer(w, h);
+    writePng(out + "/frame_" + std::to_string(w) + "x" + std::to_string(h) + ".png", renderer.renderFrame(snaps[2], layout));
+    writePng(out + "/frame_cpu_" + std::to_string(w) + "x" + std::to_string(h) + ".png",
+             rasterizeScene(buildScene(snaps[2], layout, w, h)));
+  }
+  std::vector<PlotSeries> series;
+  for (int k = 0; k < 5; ++k) {
+    PlotSeries p;
+    p.label = "setting " + std::to_string(k) + " (" + std::to_string(8 * k) + "%)";
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      p.x.push_back(t[i]);
+      const double v = (0.05 + 0.3 * k) + 1.6 * std::exp(-t[i] * (0.8 - 0.15 * k));
+      p.y.push_back(v);
+      p.y_low.push_back(v * 0.9);
+      p.y_high.push_back(v * 1.1);
+    }
+    series.push_back(p);
+  }
+  LinePlotOptions lo;
+  lo.title = "transport: L2 error by setting";
+  lo.x_label = "time t (s)";
+  lo.y_label = "L2 error";
+  writeLinePlot(out + "/compare.png", series, lo);
+}
+
 // Each column shows its own snapshot, in order: one robot per snapshot at a different place; in the
-// swarm panel (the top one) of column c, the robot's pixels are centred where the scene of that
-// snapshot puts it, shifted by the column and by the header (the figure's height less three panels).
+// swarm panel (the top row) of column c, the robot's pixels are centred where the figure's scene puts
+// that panel's arena (row labels, ticks and colour bars shift the panels, so the scene says where).
 // Tolerance 1.5 px: the disc is ~20 px across and its edge is anti-aliased.
 TEST(SnapshotFigure, ColumnsShowTheirSnapshotsInOrder) {
-  const int panel = 192;
   const double where[3][2] = {{0.2, 0.8}, {0.5, 0.5}, {0.8, 0.25}};
   std::vector<Snapshot> snaps;
   for (int c = 0; c < 3; ++c) {
@@ -153,24 +212,24 @@ TEST(SnapshotFigure, ColumnsShowTheirSnapshotsInOrder) {
     s.radii_m = ScalarArray::Constant(1, 0.06);
     snaps.push_back(s);
   }
-  const Image fig = drawSnapshotFigure(snaps, panel);
-  const int header = fig.height - 3 * panel;
-  ASSERT_GT(header, 0);
-  Layout layout;
-  layout.panels = {Panel::Swarm, Panel::Density, Panel::Field};
-  layout.columns = 1;
-  layout.overlay = false;
+  FigureOptions options;
+  options.panel_px = 192;
+  const Image fig = drawSnapshotFigure(snaps, options);
+  const Scene scene = figureScene(snaps, options);
+  std::vector<PanelView> swarm;
+  for (const PanelView& view : scene.panels)
+    if (view.panel == Panel::Swarm) swarm.push_back(view);
+  ASSERT_EQ(swarm.size(), 3u);
+  std::sort(swarm.begin(), swarm.end(), [](const PanelView& a, const PanelView& b) { return a.plot.x < b.plot.x; });
   const Rgb robot = viridis(0.0);  // no velocity targets: the slowest colour
   for (int c = 0; c < 3; ++c) {
-    const Scene scene = buildScene(snaps[static_cast<std::size_t>(c)], layout, panel, 3 * panel);
-    const PanelView& view = scene.panels[0];
-    ASSERT_EQ(view.panel, Panel::Swarm);
-    const double ex = c * panel + view.plot.x + where[c][0] * view.meters_to_px;
-    const double ey = header + view.plot.y + view.plot.height - where[c][1] * view.meters_to_px;
+    const PanelView& view = swarm[static_cast<std::size_t>(c)];
+    const double ex = view.plot.x + where[c][0] * view.meters_to_px;
+    const double ey = view.plot.y + view.plot.height - where[c][1] * view.meters_to_px;
     double sx = 0, sy = 0;
     int n = 0;
-    for (int y = header; y < header + panel; ++y)
-      for (int x = c * panel; x < (c + 1) * panel; ++x) {
+    for (int y = static_cast<int>(view.plot.y); y < static_cast<int>(view.plot.y + view.plot.height); ++y)
+      for (int x = static_cast<int>(view.plot.x); x < static_cast<int>(view.plot.x + view.plot.width); ++x) {
         const std::uint8_t* p = &fig.rgb[(static_cast<std::size_t>(y) * fig.width + x) * 3];
         if (p[0] == robot.r && p[1] == robot.g && p[2] == robot.b) sx += x + 0.5, sy += y + 0.5, ++n;
       }

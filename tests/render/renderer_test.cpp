@@ -56,10 +56,12 @@ TEST_F(RendererTest, CreatesAHeadlessContextThatDraws) {
   ASSERT_EQ(img.rgb.size(), 64u * 48u * 3u);
   // What was drawn, not only the buffer's size: a robot of radius 0.1 m at the arena's centre covers
   // the centre pixel in its colour, and the frame's corner is background.
+  // (At 320 x 240: a 64 x 48 frame's caption, scaled with the image, covers the robot.)
   const Layout layout = only(Panel::Swarm);
   const Snapshot s = oneRobot(0.5, 0.5, 0.1);
-  const Image& drawn = r.renderFrame(s, layout);
-  const auto [cx, cy] = pixelOf(buildScene(s, layout, 64, 48), 0.5, 0.5);
+  Renderer larger(320, 240);
+  const Image& drawn = larger.renderFrame(s, layout);
+  const auto [cx, cy] = pixelOf(buildScene(s, layout, 320, 240), 0.5, 0.5);
   EXPECT_EQ(pixel(drawn, cx, cy), paletteColor(0));
   EXPECT_EQ(pixel(drawn, 0, 0), (Rgb{255, 255, 255}));
 }
@@ -114,20 +116,20 @@ TEST_F(RendererTest, HottestCellIsAtTheTopForTheLastGridRow) {
 // scene gives, and not the other renderer's robot (a renderer drawing into the context made current
 // last, or reading back the wrong buffer, fails this).
 TEST_F(RendererTest, TwoRenderersOnOneThread) {
-  Renderer a(80, 60), b(120, 90);
+  Renderer a(240, 180), b(360, 270);  // large enough that the captions stay clear of the robots
   const Layout layout = only(Panel::Swarm);
   const Snapshot sa = oneRobot(0.25, 0.7, 0.08), sb = oneRobot(0.75, 0.3, 0.08);
-  const auto [ax, ay] = pixelOf(buildScene(sa, layout, 80, 60), 0.25, 0.7);
-  const auto [bx, by] = pixelOf(buildScene(sb, layout, 120, 90), 0.75, 0.3);
-  const auto [a_other_x, a_other_y] = pixelOf(buildScene(sa, layout, 80, 60), 0.75, 0.3);
-  const auto [b_other_x, b_other_y] = pixelOf(buildScene(sb, layout, 120, 90), 0.25, 0.7);
+  const auto [ax, ay] = pixelOf(buildScene(sa, layout, 240, 180), 0.25, 0.7);
+  const auto [bx, by] = pixelOf(buildScene(sb, layout, 360, 270), 0.75, 0.3);
+  const auto [a_other_x, a_other_y] = pixelOf(buildScene(sa, layout, 240, 180), 0.75, 0.3);
+  const auto [b_other_x, b_other_y] = pixelOf(buildScene(sb, layout, 360, 270), 0.25, 0.7);
   const Rgb robot = paletteColor(0), background{255, 255, 255};
   for (int round = 0; round < 2; ++round) {
     const Image first = a.renderFrame(sa, layout);
     const Image second = b.renderFrame(sb, layout);
-    ASSERT_EQ(first.width, 80);
-    ASSERT_EQ(second.width, 120);
-    ASSERT_EQ(second.height, 90);
+    ASSERT_EQ(first.width, 240);
+    ASSERT_EQ(second.width, 360);
+    ASSERT_EQ(second.height, 270);
     EXPECT_EQ(pixel(first, ax, ay), robot) << "round " << round;
     EXPECT_EQ(pixel(first, a_other_x, a_other_y), background) << "round " << round;
     EXPECT_EQ(pixel(second, bx, by), robot) << "round " << round;

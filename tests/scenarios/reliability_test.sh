@@ -120,8 +120,8 @@ sleep 1
 python3 - "$work/p2/metrics.csv" <<'PY' || fail "the first writer's metrics.csv is corrupt"
 data = open(__import__("sys").argv[1], "rb").read()
 assert b"\0" not in data, "NUL bytes"
-lines = data.decode().split("\n")[1:-1]
-assert all(len(l.split(",")) == 9 for l in lines), "foreign rows"
+header, *lines = data.decode().split("\n")[:-1]
+assert all(len(l.split(",")) == len(header.split(",")) for l in lines), "foreign rows"
 print(f"ok: the first writer's metrics.csv is its own ({len(lines)} rows, no NUL)")
 PY
 kill -KILL $first; wait $first 2> /dev/null

@@ -84,6 +84,9 @@ struct Summary {
   bool interrupted = true;
   double l2_error_initial = 0, l2_error_final = 0, wall_seconds = 0, realtime_factor = 0,
          simulated_seconds = 0;
+  // packing.required_area_fraction: the disc area fraction p*'s peak asks for (NaN if absent).
+  double required_area_fraction = std::numeric_limits<double>::quiet_NaN();
+  std::string version;  // "version (git commit)" of the run's executable ("" if absent)
 };
 // Null if the file is absent or does not parse (a truncated or foreign file).
 std::optional<Summary> readSummary(const std::string& path);
@@ -183,7 +186,8 @@ ToolOption switchOption(std::string flag, std::string help, bool& target);
 ToolOption setOption(std::vector<Assignment>& target, std::vector<std::string> controlled,
                      std::function<std::string(const std::string&)> controlled_reason);
 
-// Parses argv[1..]: --flag V, --flag=V, switches, -h/--help (sets *help). Other words go to
+// Parses argv[1..]: --flag V, --flag=V, switches, -h/--help (sets *help), --version (prints the version
+// line and exits 0). Other words go to
 // *positional, or are an error when it is null. Throws InputError naming the flag, value and range.
 void parseToolOptions(int argc, const char* const* argv, const std::vector<ToolOption>& options,
                       std::vector<std::string>* positional, bool* help);

@@ -11,10 +11,12 @@
 #include <swarm/render/frame_output.hpp>
 #include <swarm/render/snapshot.hpp>
 #include <swarm/scenario/config.hpp>
+#include <swarm/scenario/evaluation.hpp>
 #include <swarm/scenario/outputs.hpp>
 #include <swarm/scenario/simulation.hpp>
 
 #include <cstddef>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -36,13 +38,21 @@ class RunRecorder {
   const std::vector<double>& sampleTimes() const { return sample_times_; }
   const std::vector<double>& sampleErrors() const { return sample_errors_; }
   RunHistory history() const { return RunHistory{sample_times_, sample_errors_}; }
+  // The estimator-independent metrics (null with evaluation-metrics = false).
+  const EvaluationMetrics* evaluation() const { return evaluation_.get(); }
+  // Contacts and deepest overlap of the last sample: by position with the evaluation metrics on,
+  // else Box2D's contact list.
+  const engine::ContactStats& lastContacts() const { return last_contacts_; }
 
   // The figure's and the frames' snapshot of the simulation now (copied out of its state).
   static render::Snapshot snapshot(const Simulation& simulation);
-  // The metrics.csv columns (the common ones, then each part's own) and their values now, one per
-  // column (what a sample writes; Python's Simulation.metrics()).
-  static std::vector<std::string> metricsColumns(const Simulation& simulation);
-  static void metricsValues(const Simulation& simulation, double* one_per_column);
+  // The metrics.csv columns (the common ones, the evaluation metrics', then each part's own) and
+  // their values now, one per column (what a sample writes; Python's Simulation.metrics()).
+  // evaluation (null: off) is sampled; its position-based contacts replace Box2D's in contacts and
+  // max_overlap.
+  static std::vector<std::string> metricsColumns(const Simulation& simulation,
+                                                 const EvaluationMetrics* evaluation = nullptr);
+  static void metricsValues(const Simulation& simulation, EvaluationMetrics* evaluation, double* one_per_column);
 
  private:
   void recordSample();
@@ -57,7 +67,10 @@ class RunRecorder {
   std::optional<render::FrameOutput> frames_;
   std::vector<render::Snapshot> figure_snapshots_;
   std::vector<double> sample_times_, sample_errors_;
-  std::vector<double> values_;  // one per metrics column, reused at every sample
+  std::vector<double> values_;  // one per metricsColumns() column, reused at every sample
+  std::unique_ptr<EvaluationMetrics> evaluation_;
+  engine::ContactStats last_contacts_;
+  std::vector<double> arrow_speeds_;  // the field's one-frame arrow scale at every sample (the figure's)
   std::size_t next_figure_ = 0;
   double next_sample_s_ = 0.0, next_frame_s_ = 0.0, next_flush_s_ = 1.0;
 };
