@@ -1,4 +1,4 @@
-#include "box2d_common.hpp"
+#include "box2d_bodies.hpp"
 #include "internal.hpp"
 
 #include <swarm/engine/diff_drive_world.hpp>
@@ -113,8 +113,9 @@ struct DiffDriveWorld::Impl {
   Impl(const WorldDescription& d, const WheelModel& w, std::uint64_t seed)
       : description(d),
         wheels(w),
-        scale(detail::internalScale(d)),
-        centre_m(0.5 * d.arena.width_m, 0.5 * d.arena.height_m),
+        frame(d),
+        scale(frame.scale),
+        centre_m(frame.centre_m),
         world(b2Vec2(0.0f, 0.0f)),
         rng(seed) {}
 
@@ -122,7 +123,8 @@ struct DiffDriveWorld::Impl {
 
   WorldDescription description;
   WheelModel wheels;
-  double scale;
+  detail::InternalFrame frame;
+  double scale;  // Box2D units per metre
   Vec2 centre_m;
   b2World world;
   std::vector<b2Body*> robots;
@@ -168,33 +170,15 @@ DiffDriveWorld::DiffDriveWorld(const WorldDescription& description, const WheelM
   impl_ = std::make_unique<Impl>(description, wheels, noise_seed);
   Impl& w = *impl_;
   w.world.SetAllowSleeping(false);
-  detail::buildStaticBodies(w.world, description, w.scale, w.centre_m);
+  detail::buildStatics(w.world, description, w.frame);
   w.robots.reserve(n);
   w.noise_std_m_per_s.reserve(n);
   w.frozen.assign(n, 0);
   double calibrated_radius = -1.0, calibrated_std = 0.0;  // one or two robot types: calibrate per radius
   for (int i = 0; i < n; ++i) {
     const RobotBody& body = description.robots[i];
-    b2BodyDef def;
-    def.type = b2_dynamicBody;
-    def.position = detail::toInternalPoint(initial_positions_m.row(i).transpose(), w.centre_m, w.scale);
-    def.angle = static_cast<float>(initial_headings_rad(i));
-    def.fixedRotation = false;
-    def.allowSleep = false;
-    b2Body* b = w.world.CreateBody(&def);
-    b2CircleShape disc;
-    disc.m_radius = static_cast<float>(body.radius_m * w.scale);
-    b2FixtureDef fixture;
-    fixture.shape = &disc;
-    fixture.density = 0.0f;
-    fixture.friction = static_cast<float>(body.friction);
-    fixture.restitution = static_cast<float>(body.restitution);
-    b->CreateFixture(&fixture);
-    b2MassData mass;
-    mass.mass = static_cast<float>(body.mass_kg);
-    mass.center.SetZero();
-    mass.I = 0.5f * mass.mass * disc.m_radius * disc.m_radius;  // uniform disc, internal units
-    b->SetMassData(&mass);
+    b2Body* b = detail::createRotatingRobotBody(w.world, body, w.frame.toInternal(initial_positions_m.row(i).transpose()),
+                                                static_cast<float>(initial_headings_rad(i)), w.frame);
     w.robots.push_back(b);
     if (body.radius_m != calibrated_radius) {
       calibrated_std = wheelNoiseStd(description.noise.sigma_m2_per_s, wheels, body.radius_m);
@@ -288,7 +272,7 @@ const PointArray& DiffDriveWorld::wheelForces() const { return impl_->forces_N; 
 int DiffDriveWorld::slidingCount() const { return impl_->sliding; }
 const ContactStats& DiffDriveWorld::contacts() const {
   if (impl_->contacts_stale) {
-    impl_->contacts = detail::gatherContacts(impl_->world, impl_->scale);
+    impl_->contacts = detail::gatherContacts(impl_->world, impl_->frame);
     impl_->contacts_stale = false;
   }
   return impl_->contacts;

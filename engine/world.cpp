@@ -1,4 +1,4 @@
-#include "box2d_common.hpp"
+#include "box2d_bodies.hpp"
 #include "internal.hpp"
 
 #include <swarm/engine/placement.hpp>
@@ -24,37 +24,18 @@ void b2Timer::Reset() {}
 float b2Timer::GetMilliseconds() const { return 0.0f; }
 
 namespace swarm::engine {
-namespace {
 
-
-}  // namespace
-
-// Internal frame: Box2D units, origin at the arena centre (float precision is symmetric there),
-// internal = (metres - centre) * scale. Mass and time are unchanged, so forces scale like lengths.
 struct World::Impl {
   Impl(const WorldDescription& d, std::uint64_t noise_seed)
-      : description(d),
-        scale(detail::internalScale(d)),
-        centre_m(0.5 * d.arena.width_m, 0.5 * d.arena.height_m),
-        world(b2Vec2(0.0f, 0.0f)),
-        rng(noise_seed) {}
+      : description(d), frame(d), scale(frame.scale), world(b2Vec2(0.0f, 0.0f)), rng(noise_seed) {}
 
-  b2Vec2 toInternal(const Vec2& p_m) const {
-    const Vec2 q = (p_m - centre_m) * scale;
-    return b2Vec2(static_cast<float>(q.x()), static_cast<float>(q.y()));
-  }
-  b2Vec2 toInternalLength(const Vec2& v) const {
-    return b2Vec2(static_cast<float>(v.x() * scale), static_cast<float>(v.y() * scale));
-  }
-
-  void buildStatics();
   void buildRobots(const PointArray& initial_positions_m);
   void copyOut();
   void updateContacts();
 
   WorldDescription description;
+  detail::InternalFrame frame;
   double scale;  // Box2D units per metre
-  Vec2 centre_m;
   b2World world;
   b2Body* statics = nullptr;
   std::vector<b2Body*> robots;
@@ -68,8 +49,6 @@ struct World::Impl {
   double box2d_step_s = 0.0;  // wall time inside b2World::Step, summed over every call
 };
 
-void World::Impl::buildStatics() { statics = detail::buildStaticBodies(world, description, scale, centre_m); }
-
 void World::Impl::buildRobots(const PointArray& initial_positions_m) {
   const int n = static_cast<int>(description.robots.size());
   robots.reserve(n);
@@ -77,30 +56,7 @@ void World::Impl::buildRobots(const PointArray& initial_positions_m) {
   frozen.assign(n, 0);
   for (int i = 0; i < n; ++i) {
     const RobotBody& body = description.robots[i];
-    b2BodyDef def;
-    def.type = b2_dynamicBody;
-    def.position = toInternal(initial_positions_m.row(i).transpose());
-    def.fixedRotation = true;
-    def.allowSleep = false;
-    def.linearDamping = 0.0f;
-    b2Body* b = world.CreateBody(&def);
-
-    b2CircleShape disc;
-    disc.m_radius = static_cast<float>(body.radius_m * scale);
-    b2FixtureDef fixture;
-    fixture.shape = &disc;
-    fixture.density = 0.0f;  // mass is set exactly below
-    fixture.friction = static_cast<float>(body.friction);
-    fixture.restitution = static_cast<float>(body.restitution);
-    b->CreateFixture(&fixture);
-
-    b2MassData mass;
-    mass.mass = static_cast<float>(body.mass_kg);
-    mass.center.SetZero();
-    mass.I = 0.5f * mass.mass * disc.m_radius * disc.m_radius;  // unused: fixed rotation
-    b->SetMassData(&mass);
-
-    robots.push_back(b);
+    robots.push_back(detail::createRobotBody(world, body, frame.toInternal(initial_positions_m.row(i).transpose()), frame));
     noise_gain_kg_per_s.push_back(body.mass_kg * description.noise.tracker_gain_per_s);
   }
   positions_m.setZero(n, 2);
@@ -109,6 +65,7 @@ void World::Impl::buildRobots(const PointArray& initial_positions_m) {
 
 void World::Impl::copyOut() {
   const double inv_scale = 1.0 / scale;
+  const Vec2& centre_m = frame.centre_m;
   for (std::size_t i = 0; i < robots.size(); ++i) {
     const b2Vec2& p = robots[i]->GetPosition();
     const b2Vec2& v = robots[i]->GetLinearVelocity();
@@ -120,9 +77,8 @@ void World::Impl::copyOut() {
   contacts_stale = true;
 }
 
-// Once a control period, not once a substep (it was ~3% of a period at N = 1,024 when done after every step).
 void World::Impl::updateContacts() {
-  contacts = detail::gatherContacts(world, scale);
+  contacts = detail::gatherContacts(world, frame);
   contacts_stale = false;
 }
 
@@ -131,7 +87,7 @@ World::World(const WorldDescription& description, const PointArray& initial_posi
   checkRobotPositions(description, initial_positions_m);  // validates the description too
   impl_ = std::make_unique<Impl>(description, noise_seed);
   impl_->world.SetAllowSleeping(false);
-  impl_->buildStatics();
+  impl_->statics = detail::buildStatics(impl_->world, description, impl_->frame);
   impl_->buildRobots(initial_positions_m);
   impl_->copyOut();
 }
@@ -154,9 +110,13 @@ void World::step(const PointArray& forces_N, double substep_s, int substeps) {
     throw ContractError("World::step substeps = " + std::to_string(substeps) + ": must be >= 0");
 
   const double sigma = w.description.noise.sigma_m2_per_s;
-  const double noise_per_gain = std::sqrt(2.0 * sigma / substep_s);  // m/s
-  const float h = static_cast<float>(substep_s);
-  for (int s = 0; s < substeps; ++s) {
+  // Each substep in `parts` Box2D steps, each with its own noise draw (white noise over the shorter
+  // step), so Box2D's per-step translation clamp never cuts the noise (box2dStepsPerSubstep).
+  const int parts = box2dStepsPerSubstep(substep_s);
+  const double step_s = substep_s / parts;
+  const double noise_per_gain = std::sqrt(2.0 * sigma / step_s);  // m/s
+  const float h = static_cast<float>(step_s);
+  for (int s = 0; s < substeps * parts; ++s) {
     for (int i = 0; i < n; ++i) {
       if (w.frozen[i]) continue;
       double fx = forces_N(i, 0);
@@ -212,6 +172,21 @@ bool World::isFrozen(int index) const {
 
 double World::maxSafeSpeed(double substep_s) const {
   return b2_maxTranslation / (impl_->scale * substep_s);
+}
+
+double noiseSpeedBound(const ActuatorNoise& noise) {
+  return World::kNoiseSpeedBoundOverSpread * std::sqrt(noise.sigma_m2_per_s * noise.tracker_gain_per_s);
+}
+
+int box2dStepsForNoise(const ActuatorNoise& noise, double box2d_units_per_m, double substep_s) {
+  const double travel = noiseSpeedBound(noise) * substep_s * box2d_units_per_m;  // Box2D units per substep
+  return std::max(1, static_cast<int>(std::ceil(travel / (World::kNoiseShareOfMaxTranslation * b2_maxTranslation))));
+}
+
+double World::noiseSpeedBound() const { return engine::noiseSpeedBound(impl_->description.noise); }
+
+int World::box2dStepsPerSubstep(double substep_s) const {
+  return box2dStepsForNoise(impl_->description.noise, impl_->scale, substep_s);
 }
 
 }  // namespace swarm::engine

@@ -8,6 +8,7 @@
 
 #include <swarm/common/format.hpp>
 #include <swarm/common/hash.hpp>
+#include <swarm/common/stop.hpp>
 #include <swarm/render/renderer.hpp>
 #include <swarm/scenario/builtin_parts.hpp>
 #include <swarm/scenario/config.hpp>
@@ -144,7 +145,11 @@ class SimulationHandle {
 
   void build() {
     config_.quiet = true;
+    evaluation_.reset();  // it reads the old simulation's model
     simulation_ = std::make_shared<sc::Simulation>(config_, sc::makeLayoutObstacles(config_));
+    // The estimator-independent metrics, as a run's recorder keeps them (evaluation-metrics).
+    if (config_.evaluation_metrics)
+      evaluation_ = std::make_unique<sc::EvaluationMetrics>(simulation_->model(), simulation_->plant().traits().bodies);
   }
 
   // Runs `periods` control periods with the GIL released; a signal (Ctrl-C) is seen after the period
@@ -176,20 +181,12 @@ class SimulationHandle {
 
  private:
   void setLaw(py::object fn) {
-    if (fn.is_none()) {  // back to the configured law
-      auto& registry = sc::PartRegistry::instance();
-      std::vector<std::string> warnings;
-      const sc::PartBuildContext context{simulation_->model().config, simulation_->model(), warnings, &simulation_->state()};
-      simulation_->setController(registry.controller(config_.controller).build(context));
-      return;
-    }
-    if (py::isinstance<py::str>(fn)) {  // a registered law by name
-      auto& registry = sc::PartRegistry::instance();
-      std::vector<std::string> warnings;
+    if (fn.is_none() || py::isinstance<py::str>(fn)) {  // the configured law, or a registered one by name
       sc::ScenarioConfig c = simulation_->model().config;
-      sc::setParameter(c, "controller", fn.cast<std::string>(), "set_controller");
+      if (!fn.is_none()) sc::setParameter(c, "controller", fn.cast<std::string>(), "set_controller");
+      std::vector<std::string> warnings;
       const sc::PartBuildContext context{c, simulation_->model(), warnings, &simulation_->state()};
-      simulation_->setController(registry.controller(c.controller).build(context));
+      simulation_->setController(sc::PartRegistry::instance().controller(c.controller).build(context));
       return;
     }
     if (!PyCallable_Check(fn.ptr())) throw swarm::InputError("set_controller: expected a callable, a law's name or None");
@@ -199,10 +196,10 @@ class SimulationHandle {
  public:
   py::dict grid() const { return gridInfo(simulation_->model().grid); }
 
-  py::dict metrics() const {  // the metrics.csv row now
-    const std::vector<std::string> columns = sc::RunRecorder::metricsColumns(*simulation_);
+  py::dict metrics() {  // the metrics.csv row now
+    const std::vector<std::string> columns = sc::RunRecorder::metricsColumns(*simulation_, evaluation_.get());
     std::vector<double> values(columns.size());
-    sc::RunRecorder::metricsValues(*simulation_, values.data());
+    sc::RunRecorder::metricsValues(*simulation_, evaluation_.get(), values.data());
     py::dict d;
     for (std::size_t k = 0; k < columns.size(); ++k) d[py::str(columns[k])] = values[k];
     d["contacts"] = static_cast<int>(d["contacts"].cast<double>());
@@ -243,6 +240,7 @@ class SimulationHandle {
   SimulationPtr simulation_;
   py::object law_ = py::none();  // what set_controller was given last: reset keeps it
   std::unique_ptr<swarm::render::Renderer> renderer_;
+  std::unique_ptr<sc::EvaluationMetrics> evaluation_;
 };
 
 std::string toText(const py::handle& value) {
@@ -297,9 +295,11 @@ std::string runScenario(const ConfigHandle& config, const std::string& out, cons
       PyErr_Clear();
       interrupted = true;
       stop.store(SIGINT);
+      swarm::stopRequest().store(SIGINT);  // long phases (placement, a target, the KDE) poll this one
     }
   }
   worker.join();
+  if (interrupted) swarm::stopRequest().store(0);  // the next run from this interpreter starts afresh
   if (error) std::rethrow_exception(error);
   if (interrupted) {
     PyErr_SetNone(PyExc_KeyboardInterrupt);

@@ -4,6 +4,9 @@
 
 #include <swarm/common/files.hpp>
 #include <swarm/common/format.hpp>
+#include <swarm/render/layout.hpp>
+#include <swarm/render/plots.hpp>
+#include <swarm/control/target.hpp>
 
 #include <algorithm>
 #include <cerrno>
@@ -64,8 +67,10 @@ double parseDoubleText(const std::string& raw, bool allow_inf, const std::string
   char* end = nullptr;
   errno = 0;
   const double value = std::strtod(text.c_str(), &end);
-  if (text.empty() || end != text.c_str() + text.size() || errno == ERANGE)
-    throw InputError("not a number; allowed: " + allowed);
+  if (text.empty() || end != text.c_str() + text.size()) throw InputError("not a number; allowed: " + allowed);
+  if (errno == ERANGE)  // 1e400 overflows, 1e-400 underflows: numbers, but not representable
+    throw InputError(std::string("out of range (") + (std::abs(value) > 1.0 ? "too large" : "too small") +
+                     " for a double); allowed: " + allowed);
   if (!std::isfinite(value)) throw InputError("not a finite number; allowed: " + allowed);
   return value;
 }
@@ -74,6 +79,8 @@ long long parseIntegerText(const std::string& raw, const std::string& allowed) {
   const std::string text = trim(raw);
   long long value = 0;
   const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (ec == std::errc::result_out_of_range && ptr == text.data() + text.size())
+    throw InputError("out of range; allowed: " + allowed);
   if (text.empty() || ec != std::errc() || ptr != text.data() + text.size())
     throw InputError("not an integer; allowed: " + allowed);
   return value;
@@ -250,8 +257,8 @@ std::deque<ParameterSpec> buildCoreParameterSpecs(const PartRegistry& registry) 
   add(integerParameter("robots", "", "number of robots N", coreField(&C::robots), 1, 2'000'000'000));
   add(numberParameter("radius", "m", "robot disc radius", coreField(&C::radius_m), Range::positive()));
   add(numberParameter("mass", "kg", "robot mass", coreField(&C::mass_kg), Range::positive()));
-  add(textParameter("initial", "initial distribution (target-spec grammar)", coreField(&C::initial),
-                    "a target spec such as uniform, two-blobs, ring, image:PATH", false));
+  add(textParameter("initial", "initial distribution (target-spec grammar), or file:PATH (.npy or CSV, N x 2 positions in m)", coreField(&C::initial),
+                    "a target spec such as uniform, two-blobs, ring, image:PATH, npy:PATH, csv:PATH, or file:PATH", false));
   add(numberParameter("radius-b", "m", "radius of the second robot type (mixed swarms)", coreField(&C::radius_b_m),
                       Range::positive()));
   add(numberParameter("mass-b", "kg", "mass of the second robot type", coreField(&C::mass_b_kg), Range::positive()));
@@ -267,6 +274,9 @@ std::deque<ParameterSpec> buildCoreParameterSpecs(const PartRegistry& registry) 
                       coreField(&C::obstacle_layout), {"none", "gap-wall", "pillars"}));
   add(numberParameter("gap-width", "m", "width of each gap of the gap-wall", coreField(&C::gap_width_m),
                       Range::positive()));
+  add(textParameter("obstacle-file", "a TOML file of obstacles added to the layout's: [[circle]] center, radius; "
+                    "[[box]] center, half_extents, angle (rad); [[polygon]] vertices (convex, 3 to 8) (docs/usage.md)",
+                    coreField(&C::obstacle_file), "a path, or empty for none", true));
 
   section = "time";
   add(numberParameter("duration", "s", "simulated time", coreField(&C::duration_s), Range::positive()));
@@ -300,7 +310,7 @@ std::deque<ParameterSpec> buildCoreParameterSpecs(const PartRegistry& registry) 
 
   section = "target";
   add(textParameter("target", "target density p_star spec", coreField(&C::target),
-                    "uniform, two-blobs, ring, cosine:KX,KY,AMP, image:PATH, text:WORD, ...", false));
+                    "uniform, two-blobs, ring, cosine:KX,KY,AMP, image:PATH, npy:PATH, csv:PATH, text:WORD, ...", false));
   add(numberParameter("target-smoothing", "m", "Gaussian blur std applied to the target",
                       coreField(&C::target_smoothing_m), Range::nonNegative()));
   add(numberParameter("target-floor", "", "target floor, as a fraction of the uniform density",
@@ -309,6 +319,20 @@ std::deque<ParameterSpec> buildCoreParameterSpecs(const PartRegistry& registry) 
                       "cap p_star at the hexagonal packing limit 0.9069 / (N pi r^2), excess mass "
                       "water-filled into the other cells",
                       coreField(&C::feasible_target)));
+
+  section = "evaluation (metrics.csv and summary.json, independent of the estimator)";
+  add(switchParameter("evaluation-metrics",
+                      "compute sw2_m, region_*, l2_error_reference and the contacts by position at every sample "
+                      "(false: leave them out, contacts from Box2D's list)",
+                      coreField(&C::evaluation_metrics)));
+  add(numberParameter("reference-bandwidth", "m",
+                      "KDE bandwidth of l2_error_reference, the same for every controller; 0 = 0.045 m x sqrt(arena "
+                      "area / 1 m^2)", coreField(&C::reference_bandwidth_m), Range::nonNegative()));
+  add(integerParameter("sliced-directions", "", "directions of the sliced Wasserstein distance sw2_m",
+                       coreField(&C::sliced_directions), 2, 180));
+  add(numberParameter("region-mass", "",
+                      "the target region of region_robot_fraction: p*'s highest-density level set holding this much "
+                      "of its mass", coreField(&C::region_mass_fraction), Range{0, 1, true, false, false}));
 
   section = "Box2D engine (every Box2D plant)";
   add(integerParameter("substeps", "", "physics substeps per control period", coreField(&C::substeps), 1, 1000));
@@ -345,8 +369,19 @@ std::deque<ParameterSpec> buildCoreParameterSpecs(const PartRegistry& registry) 
   };
   add(size);
 
-  add(textParameter("layout", "frame panels: swarm,density,target,field ('/' starts a row)", coreField(&C::layout),
-                    "comma-separated panels swarm, density, target, field", false));
+  ParameterSpec layout = textParameter(
+      "layout", "frame panels: auto (arranged to fill the frame), auto:PANELS, focus:PANELS, or rows like "
+      "swarm,density/target,field ('/' starts a row)", coreField(&C::layout),
+      "auto, auto:PANELS, focus:PANELS or PANELS[/PANELS...]; panels swarm, density, target, field, local", false);
+  layout.parse = [](C& c, const std::string& text) {
+    render::parseLayout(text);  // throws InputError naming the bad panel
+    c.layout = trim(text);
+  };
+  add(layout);
+  add(numberParameter("arrow-scale", "m/s",
+                      "field speed drawn one arrow step long in frames and the figure; 0 = the speed limit in frames "
+                      "(the first frame's field if unlimited), the run's median in the figure",
+                      coreField(&C::arrow_scale_m_per_s), Range::nonNegative()));
 
   ParameterSpec figure;
   figure.name = "figure-times";
@@ -372,6 +407,15 @@ std::deque<ParameterSpec> buildCoreParameterSpecs(const PartRegistry& registry) 
     return quoteToml(text);
   };
   add(figure);
+
+  ParameterSpec rows = textParameter("figure-rows", "rows of figure.png: swarm, density, target, field, error",
+                                     coreField(&C::figure_rows), "comma-separated rows swarm, density, target, field, error",
+                                     false);
+  rows.parse = [](C& c, const std::string& text) {
+    render::parseFigureRows(text);
+    c.figure_rows = trim(text);
+  };
+  add(rows);
 
   add(switchParameter("comm-graph-overlay", "draw the communication graph over the swarm panel (distributed estimators)",
                       coreField(&C::comm_graph_overlay)));
@@ -419,7 +463,12 @@ std::string tomlNodeText(const toml::node& node, const std::string& where) {
     for (const auto& item : *a) text += (text.empty() ? "" : ",") + tomlNodeText(item, where);
     return text;
   }
-  throw InputError(where + ": unsupported value type (tables are not parameters)");
+  if (node.is_table())
+    throw InputError(where + ": is a table; parameters are plain keys of the top level (KEY = VALUE), with no "
+                             "[sections] or inline tables");
+  if (node.is_date() || node.is_time() || node.is_date_time())
+    throw InputError(where + ": is a TOML date or time; no parameter takes one (a number, string or boolean)");
+  throw InputError(where + ": unsupported TOML value type");
 }
 
 }  // namespace
@@ -529,12 +578,15 @@ void applyConfigText(ScenarioConfig& config, const std::string& text, const std:
   for (const auto& [key, node] : table) {
     const std::string name(key.str());
     const std::string where = "config file '" + source_name + "'";
-    if (const ParameterSpec* spec = findParameter(name)) {
-      const auto [it, first] = seen.emplace(spec, name);
-      if (!first)
-        throw InputError(where + ": '" + name + "' and '" + it->second + "' are the same parameter '" + spec->name +
-                         "'; give it once");
+    const ParameterSpec* spec = findParameter(name);
+    if (spec == nullptr) {  // named before its value is read: a table or date under an unknown key too
+      const std::string hint = suggestParameter(name);
+      throw InputError(where + ": unknown parameter '" + name + "'" + (hint.empty() ? "" : " (" + hint + ")"));
     }
+    const auto [it, first] = seen.emplace(spec, name);
+    if (!first)
+      throw InputError(where + ": '" + name + "' and '" + it->second + "' are the same parameter '" + spec->name +
+                       "'; give it once");
     setParameter(config, name, tomlNodeText(node, where + ": key '" + name + "'"), where);
   }
 }
@@ -552,6 +604,20 @@ std::string formatConfigToml(const ScenarioConfig& config) {
     text += line + " # " + spec->help + (spec->unit.empty() ? "" : " [" + spec->unit + "]") + "\n";
   }
   return text;
+}
+
+std::int64_t controlPeriods(const ScenarioConfig& config) {
+  return static_cast<std::int64_t>(std::llround(config.duration_s / config.dt_s));
+}
+
+void checkRobotMemory(const std::string& plant_name, int robots) {
+  // Memory before allocation: the loop's state holds ~25 doubles a robot; the plant's own per robot
+  // (a Box2D body with its fixture, broad-phase proxy and contacts: about 1 kB more).
+  const double needed_bytes = PartRegistry::instance().plant(plant_name).bytes_per_robot * robots;
+  const double budget_bytes = 0.8 * physicalMemoryBytes();
+  if (needed_bytes > budget_bytes)
+    throw InputError("robots = " + std::to_string(robots) + " would need about " + formatGib(needed_bytes) +
+                     " GiB, more than 80% of this machine's " + formatGib(physicalMemoryBytes()) + " GiB");
 }
 
 std::vector<std::string> validateConfig(const ScenarioConfig& c) {
@@ -572,6 +638,31 @@ std::vector<std::string> validateConfig(const ScenarioConfig& c) {
   if (c.dt_s > c.duration_s)
     throw InputError("dt = " + formatDouble(c.dt_s) + " s is longer than duration = " + formatDouble(c.duration_s) +
                      " s");
+  if (!(c.duration_s / c.dt_s <= kMaxControlPeriods))
+    throw InputError("duration = " + formatDouble(c.duration_s) + " s with dt = " + formatDouble(c.dt_s) + " s is " +
+                     formatNumber(c.duration_s / c.dt_s) + " control periods, more than the " +
+                     formatNumber(kMaxControlPeriods) + " (2^53) a run can count");
+  // Samples, frames and figures are taken at the end of a control period: what needs a finer clock
+  // cannot be honoured, and would quietly become something else.
+  if (c.sample_interval_s < c.dt_s * (1.0 - 1e-9))
+    throw InputError("sample-interval = " + formatDouble(c.sample_interval_s) + " s is shorter than the control period dt = " +
+                     formatDouble(c.dt_s) + " s: samples are taken once per period at most; use sample-interval >= dt");
+  if ((c.frames || c.video) && c.fps * c.dt_s > 1.0 + 1e-9)
+    throw InputError("fps = " + formatDouble(c.fps) + " 1/s: frames are taken once per control period at most, so " +
+                     formatDouble(1.0 / c.dt_s) + " per simulated second with dt = " + formatDouble(c.dt_s) +
+                     " s (a video at " + formatDouble(c.fps) + " fps would play too fast); use fps <= 1/dt");
+  for (const double t : c.figure_times_s)
+    if (t > c.duration_s + 1e-9 * c.dt_s)
+      throw InputError("figure-times: " + formatDouble(t) + " s is after the end of the run (duration = " +
+                       formatDouble(c.duration_s) + " s)");
+  control::TargetOptions initial_options;
+  initial_options.parameter = "initial";
+  // file:PATH holds positions, not a density: the factory reads it and names the file and row.
+  if (c.initial.rfind("file:", 0) == 0) {
+    if (c.initial.size() == 5) throw InputError("initial 'file:': no file given (file:PATH)");
+  } else {
+    control::checkTargetSpec(c.initial, initial_options);
+  }
   // The chosen parts' own relations (unknown names were refused when parsed; a config built in code
   // may still name one that is not registered: InputError listing the registered ones).
   const PartRegistry& registry = PartRegistry::instance();
@@ -584,14 +675,7 @@ std::vector<std::string> validateConfig(const ScenarioConfig& c) {
   check(registry.controller(c.controller));
   for (const auto& schedule : registry.targetSchedules()) check(schedule);
   for (const auto& behaviour : registry.behaviours()) check(behaviour);
-  // Memory before allocation: the loop's state holds ~25 doubles a robot; the plant's own per robot
-  // (a Box2D body with its fixture, broad-phase proxy and contacts: about 1 kB more).
-  const double needed_bytes = plant.bytes_per_robot * c.robots;
-  const double budget_bytes = 0.8 * physicalMemoryBytes();
-  if (needed_bytes > budget_bytes)
-    throw InputError("robots = " + std::to_string(c.robots) + " would need about " +
-                     formatGib(needed_bytes) + " GiB, more than 80% of this machine's " +
-                     formatGib(physicalMemoryBytes()) + " GiB");
+  checkRobotMemory(c.plant, c.robots);
   if (c.trajectory && static_cast<double>(c.robots) * c.duration_s / c.sample_interval_s > 2e9)
     warnings.push_back("trajectory.csv will hold more than 2e9 rows");
   return warnings;

@@ -1,4 +1,5 @@
 #include <swarm/scenario/recorder.hpp>
+#include <swarm/scenario/version.hpp>
 
 #include <swarm/common/hash.hpp>
 #include <swarm/common/parallel.hpp>
@@ -8,6 +9,8 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <exception>
+#include <limits>
 
 namespace swarm::scenario {
 namespace {
@@ -78,14 +81,40 @@ std::vector<render::ObstacleOutline> obstacleOutlines(const engine::WorldDescrip
   return outlines;
 }
 
+// One set of scales for every frame of a video: the speed limit tops the speed colour bar and is
+// drawn one arrow step long (else the initial frame's own scales, kept); --arrow-scale sets the
+// arrows; the density bar reaches 1.2 x the initial peak of p* and p_hat.
+render::DisplayScales videoScales(const ScenarioConfig& config, const Simulation& simulation) {
+  const SimulationState& s = simulation.state();
+  const double limit = simulation.model().speed_limit_m_per_s;
+  const bool limited = std::isfinite(limit) && limit > 0.0;
+  render::DisplayScales scales;
+  const double initial_speed = s.velocity_targets_m_per_s.rows() > 0 ? s.velocity_targets_m_per_s.rowwise().norm().maxCoeff() : 0.0;
+  scales.speed_max_m_per_s = limited ? limit : initial_speed;
+  scales.arrow_speed_m_per_s = config.arrow_scale_m_per_s > 0.0 ? config.arrow_scale_m_per_s
+                               : limited                         ? limit
+                                                                 : render::fieldArrowSpeed(s.vx_m_per_s, s.vy_m_per_s);
+  scales.density_max_per_m2 = 1.2 * std::max(s.p_star.maxCoeff(), s.p_hat.maxCoeff());
+  return scales;
+}
+
 }  // namespace
+
+namespace {
+constexpr std::size_t kCommonMetrics = 9;  // t .. max_overlap: the columns before the evaluation metrics
+}
 
 RunRecorder::RunRecorder(const ScenarioConfig& config, const Simulation& simulation, const std::string& dir)
     : config_(config), simulation_(simulation), dir_(dir) {
   metrics_ = CheckedFile(dir + "/metrics.csv");
+  // The estimator-independent metrics follow the common columns (which keep their places); the
+  // parts' own columns stay last.
+  if (config.evaluation_metrics)
+    evaluation_ = std::make_unique<EvaluationMetrics>(simulation.model(), simulation.plant().traits().bodies);
+  const std::vector<std::string> columns = metricsColumns(simulation, evaluation_.get());
+  values_.assign(columns.size(), 0.0);
   std::string header;
-  for (const std::string& column : metricsColumns(simulation)) header += (header.empty() ? "" : ",") + column;
-  values_.assign(metricsColumns(simulation).size(), 0.0);
+  for (const std::string& column : columns) header += (header.empty() ? "" : ",") + column;
   metrics_.write(header + "\n");
   if (config.trajectory) {
     trajectory_ = CheckedFile(dir + "/trajectory.csv");
@@ -110,6 +139,7 @@ RunRecorder::RunRecorder(const ScenarioConfig& config, const Simulation& simulat
     options.height = config.frame_height_px;
     options.fps = config.fps;
     options.layout = render::parseLayout(config.layout);
+    options.layout.scales = videoScales(config, simulation);
     frames_.emplace(options);
   }
 }
@@ -136,35 +166,62 @@ void RunRecorder::observe() {
 }
 
 void RunRecorder::finish() {
-  flushStreams();
-  metrics_.close();
-  if (trajectory_.isOpen()) trajectory_.close();
+  // Every output gets its chance (a failed video must not cost the metrics or the plot); the
+  // first failure is rethrown at the end.
+  std::exception_ptr first_error;
+  const auto attempt = [&first_error](const auto& write) {
+    try {
+      write();
+    } catch (...) {
+      if (!first_error) first_error = std::current_exception();
+    }
+  };
+  attempt([&] { metrics_.close(); });
+  attempt([&] {
+    if (trajectory_.isOpen()) trajectory_.close();
+  });
   if (config_.fields) {
-    p_hat_.close();
-    p_star_.close();
-    vx_.close();
-    vy_.close();
-    writeNpyVector(dir_ + "/fields/t.npy", sample_times_);
+    for (NpyStackWriter* stack : {&p_hat_, &p_star_, &vx_, &vy_}) attempt([stack] { stack->close(); });
+    attempt([&] { writeNpyVector(dir_ + "/fields/t.npy", sample_times_); });
   }
-  if (frames_) frames_->close();
-  render::writeErrorPlot(dir_ + "/error.png", sample_times_, sample_errors_,
-                         config_.scenario + ": ||p_hat - p_star||_L2");
-  if (!figure_snapshots_.empty()) render::writeSnapshotFigure(dir_ + "/figure.png", figure_snapshots_);
+  attempt([&] {
+    if (frames_) frames_->close();
+  });
+  render::ErrorPlotOptions error_plot;
+  error_plot.title = config_.scenario + ": L2 error \u2016p\u0302 \u2212 p*\u2016";
+  error_plot.switch_times_s = simulation_.targetSchedule().switchTimes();
+  attempt([&] { render::writeErrorPlot(dir_ + "/error.png", sample_times_, sample_errors_, error_plot); });
+  attempt([&] {
+    if (figure_snapshots_.empty()) return;
+    render::FigureOptions figure;
+    figure.rows = render::parseFigureRows(config_.figure_rows);
+    const double limit = simulation_.model().speed_limit_m_per_s;
+    if (std::isfinite(limit) && limit > 0.0) figure.scales.speed_max_m_per_s = limit;
+    // One arrow scale for every column: --arrow-scale, else the median over the whole run's samples.
+    std::vector<double> speeds = arrow_speeds_;
+    std::sort(speeds.begin(), speeds.end());
+    figure.scales.arrow_speed_m_per_s = config_.arrow_scale_m_per_s > 0.0 ? config_.arrow_scale_m_per_s
+                                        : speeds.empty()                  ? 0.0
+                                                                          : speeds[speeds.size() / 2];
+    figure.error_t_s = sample_times_;
+    figure.error_values = sample_errors_;
+    figure.switch_times_s = error_plot.switch_times_s;
+    render::writeSnapshotFigure(dir_ + "/figure.png", figure_snapshots_, figure);
+  });
+  if (first_error) std::rethrow_exception(first_error);
 }
 
-namespace {
-constexpr std::size_t kCommonMetrics = 9;
-}
-
-std::vector<std::string> RunRecorder::metricsColumns(const Simulation& simulation) {
+std::vector<std::string> RunRecorder::metricsColumns(const Simulation& simulation, const EvaluationMetrics* evaluation) {
   std::vector<std::string> columns{"t", "l2_error", "mass", "mean_speed", "max_speed", "mean_target_speed",
                                    "limited_fraction", "contacts", "max_overlap"};
+  if (evaluation)
+    for (const auto& column : EvaluationMetrics::columns()) columns.push_back(column);
   for (const PartOutputs* part : simulation.outputParts())
     for (const auto& column : part->metricColumns()) columns.push_back(column);
   return columns;
 }
 
-void RunRecorder::metricsValues(const Simulation& simulation, double* values) {
+void RunRecorder::metricsValues(const Simulation& simulation, EvaluationMetrics* evaluation, double* values) {
   const SimulationState& s = simulation.state();
   const RowNormStats speed = rowNormStats(s.velocities_m_per_s);
   const RowNormStats target_speed = rowNormStats(s.velocity_targets_m_per_s);
@@ -174,6 +231,13 @@ void RunRecorder::metricsValues(const Simulation& simulation, double* values) {
                                          static_cast<double>(contacts.touching_pairs), contacts.max_penetration_m};
   std::copy(common, common + kCommonMetrics, values);
   std::size_t column = kCommonMetrics;
+  if (evaluation) {
+    // contacts and max_overlap by position (Box2D's own go to engine_contacts, engine_max_overlap).
+    evaluation->sample(s, contacts, values + column);
+    values[7] = evaluation->overlaps().contacts;
+    values[8] = evaluation->overlaps().max_overlap_m;
+    column += EvaluationMetrics::kColumnCount;
+  }
   for (const PartOutputs* part : simulation.outputParts()) {
     part->metricValues(values + column);
     column += part->metricColumns().size();
@@ -183,13 +247,16 @@ void RunRecorder::metricsValues(const Simulation& simulation, double* values) {
 void RunRecorder::recordSample() {
   const SimulationState& s = simulation_.state();
   const Eigen::Index n = s.positions_m.rows();
-  metricsValues(simulation_, values_.data());
+  metricsValues(simulation_, evaluation_.get(), values_.data());
   const double* v = values_.data();
-  char row[512];
+  last_contacts_ = engine::ContactStats{static_cast<int>(v[7]), v[8]};
+  if (const double speed = render::fieldArrowSpeed(s.vx_m_per_s, s.vy_m_per_s); speed > 0.0) arrow_speeds_.push_back(speed);
+  char row[4096];
   int length = std::snprintf(row, sizeof row, "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.6f,%d,%.9g", v[0], v[1], v[2], v[3], v[4],
                              v[5], v[6], static_cast<int>(v[7]), v[8]);
   for (std::size_t k = kCommonMetrics; k < values_.size(); ++k)
     length += std::snprintf(row + length, sizeof row - static_cast<std::size_t>(length), ",%.9g", v[k]);
+  if (length >= static_cast<int>(sizeof row) - 2) throw ContractError("metrics.csv: a row of more than 4 kB");
   std::snprintf(row + length, sizeof row - static_cast<std::size_t>(length), "\n");
   metrics_.write(row, std::strlen(row));
   sample_times_.push_back(s.time_s);
@@ -287,10 +354,11 @@ std::string parametersJson(const ScenarioConfig& config, const SimulationModel& 
   return parameters.str();
 }
 
-std::string profileJson(const StageProfile& p, double outputs_s, double box2d_step_s) {
+std::string profileJson(const StageProfile& p, double outputs_s, double evaluation_s, double box2d_step_s) {
   JsonObject profile;
   profile.add("kde", p.kde).add("field", p.field).add("sampling", p.sampling).add("tracker", p.tracker)
       .add("physics", p.physics).add("target", p.target).add("behaviours", p.behaviours).add("outputs", outputs_s)
+      .add("evaluation", evaluation_s)  // the evaluation metrics, a part of outputs
       .add("total", p.total + outputs_s);
   if (box2d_step_s > 0.0)  // Box2D's own stepping time and the whole loop's cost relative to it
     profile.add("box2d_step", box2d_step_s).add("loop_over_box2d", (p.total + outputs_s) / box2d_step_s);
@@ -304,19 +372,31 @@ std::string summaryJson(const RunOutcome& outcome, const Simulation& simulation,
   const SimulationState& s = simulation.state();
   const ScenarioConfig& config = m.config;
   const double loop_seconds = simulation.profile().total + outcome.outputs_seconds;
-  const engine::ContactStats contacts = simulation.contacts();
+  const engine::ContactStats contacts = recorder.lastContacts();
+  // A period abandoned midway left its estimate half made: the figures that read it are null.
+  const double kUnknown = std::numeric_limits<double>::quiet_NaN();
+  const bool estimate_current = !outcome.stopped_mid_period;
   JsonObject summary;
   summary.add("scenario", outcome.scenario)
-      .add("interrupted", outcome.interrupted)
-      .add("l2_error_initial", outcome.l2_initial)
-      .add("l2_error_final", s.l2_error)
+      .add("version", swarmfieldVersion())
+      .add("git_commit", swarmfieldGitCommit())
+      .add("interrupted", outcome.interrupted);
+  if (outcome.stopped_mid_period)
+    summary.add("stopped_mid_period", true)
+        .add("stopped_mid_period_note", "the interrupt abandoned a long control period midway: positions are where the "
+                                        "physics stopped; the estimate figures are null (metrics.csv's last row has "
+                                        "the last complete ones)");
+  summary.add("l2_error_initial", outcome.l2_initial)
+      .add("l2_error_final", estimate_current ? s.l2_error : kUnknown)
       .add("simulated_seconds", s.time_s)
       .add("steps", s.steps)
       .add("wall_seconds", outcome.wall_seconds)
       .add("realtime_factor", loop_seconds > 0 ? s.time_s / loop_seconds : 0.0)
       .add("frames_written", static_cast<std::int64_t>(recorder.framesWritten()))
       .add("final_positions_hash", std::to_string(hashArray(s.positions_m)))
-      .addRaw("profile", profileJson(simulation.profile(), outcome.outputs_seconds, simulation.box2dStepSeconds()))
+      .addRaw("profile", profileJson(simulation.profile(), outcome.outputs_seconds,
+                                     recorder.evaluation() ? recorder.evaluation()->seconds() : 0.0,
+                                     simulation.box2dStepSeconds()))
       .addRaw("parameters", parametersJson(config, m));
   JsonObject parts;
   parts.add("plant", config.plant).add("estimator", config.estimator).add("controller", config.controller);
@@ -328,11 +408,14 @@ std::string summaryJson(const RunOutcome& outcome, const Simulation& simulation,
       .add("cap_density_per_m2", m.packing.cap_density_per_m2)
       .add("feasible", m.packing.feasible)
       .add("capped", config.feasible_target && !m.packing.feasible)
-      .add("l2_error_final_vs_uncapped_target", control::l2Distance(m.grid, s.p_hat, m.p_star_uncapped))
-      .add("l2_error_final_vs_capped_target", control::l2Distance(m.grid, s.p_hat, m.p_star_capped))
+      .add("l2_error_final_vs_uncapped_target",
+           estimate_current ? control::l2Distance(m.grid, s.p_hat, m.p_star_uncapped) : kUnknown)
+      .add("l2_error_final_vs_capped_target",
+           estimate_current ? control::l2Distance(m.grid, s.p_hat, m.p_star_capped) : kUnknown)
       .add("contacts_final", contacts.touching_pairs)
       .add("max_overlap_final_m", contacts.max_penetration_m);
   summary.add("packing", packing);
+  if (const EvaluationMetrics* evaluation = recorder.evaluation()) evaluation->writeSummary(summary);
   if (m.robots_b > 0) summary.add("robots_b", m.robots_b);
   for (const PartOutputs* part : simulation.outputParts()) part->writeSummary(summary, recorder.history());
   std::string warnings = "[";

@@ -266,3 +266,19 @@ def test_profile_books_a_python_law_to_the_targets_stage():
     after = sim.profile()
     assert after["sampling"] >= 0.05  # five sleeps of 10 ms, in the law's stage
     assert after["total"] >= after["sampling"] + after["kde"]
+
+
+@pytest.mark.parametrize("evaluation", [True, False])
+def test_metrics_has_the_columns_and_last_values_of_metrics_csv(evaluation, tmp_path):
+    # One function makes both: metrics() at the end equals metrics.csv's last row, column for column.
+    config = dict(robots=256, duration=0.2, seed=7, plant="box2d", **{"evaluation-metrics": evaluation, "sample-interval": 0.2})
+    sf.run(sf.Config(config), out=tmp_path / "run")
+    lines = (tmp_path / "run" / "metrics.csv").read_text().splitlines()
+    header, last = lines[0].split(","), [float(v) for v in lines[-1].split(",")]
+    sim = sf.Simulation(sf.Config(config))
+    sim.advance(10)
+    metrics = sim.metrics()
+    assert list(metrics) == header
+    assert ("sw2_m" in header) == evaluation
+    for name, value in zip(header, last):
+        assert metrics[name] == pytest.approx(value, rel=1e-6, abs=1e-9), name

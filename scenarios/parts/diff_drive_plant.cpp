@@ -50,8 +50,12 @@ class DiffDrivePlant final : public Plant {
     description.noise = engine::ActuatorNoise{c.sigma_m2_per_s, p.wheel_gain_per_s};
     description.solver = engine::SolverSettings{c.velocity_iterations, c.position_iterations};
     engine::validateDescription(description);
-    const PointArray start = engine::sampleRobotPositions(
-        description, gridPlacementDensity(m.grid, context.initial_density), context.placement_rng);
+    // Positions from a file (--initial file:PATH) were checked by the factory with the engine's rules.
+    const PointArray start =
+        context.initial_positions
+            ? *context.initial_positions
+            : engine::sampleRobotPositions(description, gridPlacementDensity(m.grid, context.initial_density),
+                                           context.placement_rng);
     const int n = static_cast<int>(start.rows());
     Rng heading_rng(context.streamSeed(kHeadingStream));
     ScalarArray headings(n);

@@ -47,7 +47,8 @@ class DoubleIntegratorPlant final : public Plant {
     kick_m_per_s_ = (params_.gain_per_s + params_.damping_per_s) * std::sqrt(2.0 * c.sigma_m2_per_s * h_);
     mass_kg_ = m.mass_kg;
     context.initial_state.positions_m =
-        samplePointsFromGrid(m.grid, context.initial_density, c.robots, context.placement_rng);
+        context.initial_positions ? *context.initial_positions
+                                  : samplePointsFromGrid(m.grid, context.initial_density, c.robots, context.placement_rng);
     frozen_.assign(static_cast<std::size_t>(c.robots), 0);
     if (!m.world.obstacles.empty())
       context.warnings.push_back("plant 'double-integrator' ignores obstacles: point robots pass through them");

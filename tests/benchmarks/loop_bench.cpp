@@ -20,15 +20,19 @@
 #include <swarm/control/target.hpp>
 #include <swarm/engine/placement.hpp>
 #include <swarm/engine/world.hpp>
+#include <swarm/scenario/builtin_parts.hpp>
 #include <swarm/scenario/config.hpp>
+#include <swarm/scenario/outputs.hpp>
 #include <swarm/scenario/simulation.hpp>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <memory>
 #include <utility>
+#include <vector>
 
 namespace {
 
@@ -63,6 +67,13 @@ PointArray uniformPoints(const Setup& s, std::uint64_t seed) {
   PointArray p(s.n, 2);
   for (int i = 0; i < s.n; ++i) p.row(i) << rng.uniform(0.0, s.side_m), rng.uniform(0.0, s.side_m);
   return p;
+}
+
+// CPU time of every thread of the process (total work, whatever else the machine runs).
+double processCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
 }
 
 double maxRssMiB() {
@@ -302,11 +313,8 @@ void BM_LoopBox2d(benchmark::State& state) {
 }
 BENCHMARK(BM_LoopBox2d)->Arg(1024)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(1.0);
 
-// The real tick: Simulation::advance of the transport scenario (guards, behaviours and every part
-// included), configured by parameter names only, so the same source measures any version of the
-// loop. loop/box2d = the whole period's wall time over the time inside b2World::Step of the same run.
-void BM_SimulationBox2d(benchmark::State& state) {
-  const Setup s = setupFor(static_cast<int>(state.range(0)));
+// The transport scenario of setup s, by parameter names only (any version of the loop reads them).
+scenario::ScenarioConfig transportByName(const Setup& s) {
   scenario::ScenarioConfig c;
   const auto set = [&c](const char* key, double value) {
     char text[64];
@@ -321,7 +329,15 @@ void BM_SimulationBox2d(benchmark::State& state) {
   set("target-smoothing", s.smoothing_m);
   scenario::setParameter(c, "grid", std::to_string(s.grid), "bench");
   scenario::setParameter(c, "quiet", "true", "bench");
-  scenario::Simulation simulation(c);
+  return c;
+}
+
+// The real tick: Simulation::advance of the transport scenario (guards, behaviours and every part
+// included), configured by parameter names only, so the same source measures any version of the
+// loop. loop/box2d = the whole period's wall time over the time inside b2World::Step of the same run.
+void BM_SimulationBox2d(benchmark::State& state) {
+  const Setup s = setupFor(static_cast<int>(state.range(0)));
+  scenario::Simulation simulation(transportByName(s));
   for (int k = 0; k < 5; ++k) simulation.advance();
   const double b0 = simulation.box2dStepSeconds();
   const auto t0 = Clock::now();
@@ -334,6 +350,157 @@ void BM_SimulationBox2d(benchmark::State& state) {
   state.counters["rtf"] = it * s.dt_s / wall;
 }
 BENCHMARK(BM_SimulationBox2d)->Arg(1024)->Arg(10000)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+
+// The same tick with the Box2D plant in K strips (physics-regions = K; K = 1 is BM_SimulationBox2d's
+// World path), args N, K and threads (0 = the default pool). box2d_ms_per_step: K = 1 the time in
+// b2World::Step, K >= 2 the wall time of the parallel phase (every strip's exchange, noise, Step and
+// copy-out). physics_ms: the plant's whole step per period (tracker included), the fair comparison.
+// step_sum_ms / step_max_ms: the strips' own b2World::Step time per period, summed and the largest.
+// CPU times (immune to other processes on the cores): process_cpu_ms, every thread's per period;
+// cpu_sum_ms, the strips' substeps (step_cpu_sum_ms of it inside b2World::Step); critical_cpu_ms, the
+// slowest strip's substeps, summed.
+void BM_SimulationBox2dRegions(benchmark::State& state) {
+  const Setup s = setupFor(static_cast<int>(state.range(0)));
+  const int regions = static_cast<int>(state.range(1));
+  const int threads = static_cast<int>(state.range(2));
+  const int saved_threads = defaultThreadCount();
+  if (threads > 0) setDefaultThreadCount(threads);
+  scenario::ScenarioConfig c = transportByName(s);
+  scenario::setParameter(c, "physics-regions", std::to_string(regions), "bench");
+  {
+    scenario::Simulation simulation(c);
+    const std::vector<double> none;
+    const scenario::RunHistory no_history{none, none};  // the plant's keys do not read it
+    const auto figures = [&simulation, &no_history] {
+      scenario::JsonObject summary;
+      simulation.plant().writeSummary(summary, no_history);
+      return *scenario::readJsonScalars(summary.str());
+    };
+    const auto number = [](const auto& scalars, const char* key) {
+      return scenario::jsonNumber(scalars, key).value_or(0.0);
+    };
+    const int warm_up = s.n >= 100000 ? 20 : 5;
+    for (int k = 0; k < warm_up; ++k) simulation.advance();
+    const double b0 = simulation.box2dStepSeconds();
+    const double p0 = simulation.profile().physics + simulation.profile().tracker;
+    const auto f0 = figures();
+    const double cpu0 = processCpuSeconds();
+    const auto t0 = Clock::now();
+    for (auto _ : state) simulation.advance();
+    const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
+    state.counters["process_cpu_ms"] = 1e3 * (processCpuSeconds() - cpu0) / static_cast<double>(state.iterations());
+    const auto f1 = figures();
+    const double it = static_cast<double>(state.iterations());
+    const double box2d = simulation.box2dStepSeconds() - b0;
+    state.counters["regions"] = number(f1, "physics_regions");
+    state.counters["threads"] = defaultThreadCount();
+    state.counters["box2d_ms_per_step"] = 1e3 * box2d / (it * s.substeps);
+    state.counters["physics_ms"] = 1e3 * (simulation.profile().physics + simulation.profile().tracker - p0) / it;
+    state.counters["loop/box2d"] = wall / box2d;
+    state.counters["rtf"] = it * s.dt_s / wall;
+    if (regions > 1) {
+      state.counters["step_sum_ms"] = 1e3 * (number(f1, "region_step_sum_s") - number(f0, "region_step_sum_s")) / it;
+      state.counters["step_max_ms"] = 1e3 * (number(f1, "region_step_max_s") - number(f0, "region_step_max_s")) / it;
+      state.counters["exchange_sum_ms"] =
+          1e3 * (number(f1, "region_exchange_sum_s") - number(f0, "region_exchange_sum_s")) / it;
+      state.counters["cpu_sum_ms"] = 1e3 * (number(f1, "region_cpu_sum_s") - number(f0, "region_cpu_sum_s")) / it;
+      state.counters["step_cpu_sum_ms"] =
+          1e3 * (number(f1, "region_step_cpu_sum_s") - number(f0, "region_step_cpu_sum_s")) / it;
+      state.counters["critical_cpu_ms"] = 1e3 * (number(f1, "critical_cpu_s") - number(f0, "critical_cpu_s")) / it;
+      state.counters["ghosts"] = number(f1, "mean_ghosts");
+      state.counters["migrations_per_period"] =
+          (number(f1, "migrations") - number(f0, "migrations")) / it;
+      state.counters["rebalances"] = number(f1, "rebalances");
+    } else {
+      state.counters["step_sum_ms"] = state.counters["step_max_ms"] = 1e3 * box2d / it;
+    }
+  }
+  if (threads > 0) setDefaultThreadCount(saved_threads);
+}
+BENCHMARK(BM_SimulationBox2dRegions)
+    ->Args({1024, 1, 0})->Args({1024, 2, 0})->Args({1024, 1, 1})->Args({1024, 2, 1})
+    ->Args({10000, 1, 0})->Args({10000, 2, 0})->Args({10000, 1, 1})->Args({10000, 2, 1})
+    ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+// At 100,000 robots a period takes seconds: 20 warm-up periods (the transient of the uniform start,
+// when robots first pile into each other, is the most expensive) and at least 3 measured.
+BENCHMARK(BM_SimulationBox2dRegions)
+    ->Args({100000, 1, 0})->Args({100000, 2, 0})->Args({100000, 1, 1})->Args({100000, 2, 1})
+    ->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+
+// The fork-join of one parallel run over K trivial chunks on the default pool: what the strips pay
+// once per substep besides their work (the scaling model of docs/performance.md).
+void BM_PoolForkJoin(benchmark::State& state) {
+  const int chunks = static_cast<int>(state.range(0));
+  std::vector<double> sink(static_cast<std::size_t>(chunks), 0.0);
+  for (auto _ : state) {
+    defaultThreadPool().run(chunks, [&sink](int c) { sink[static_cast<std::size_t>(c)] += 1.0; });
+    benchmark::DoNotOptimize(sink.data());
+  }
+  state.counters["threads"] = defaultThreadCount();
+}
+BENCHMARK(BM_PoolForkJoin)->Arg(2)->Arg(8)->Unit(benchmark::kMicrosecond)->UseRealTime();
+
+// Bare Box2D on the loop's own trajectory: a first Simulation records every substep's forces (the
+// stage hook after Stage::Tracker); a second, identical one is timed; then a bare engine::World
+// built from the same description, start positions and noise seed replays the recorded forces, and
+// is timed over the same periods. Same forces, same noise stream, same Box2D: the replay crowds
+// into the same blobs, bit for bit (replay_exact = 1 checks the final positions), so
+// loop/replay is the loop's cost over Box2D's on the same work, unlike BM_Box2dBare's uniform
+// drift. Args: N, periods timed (after 5 untimed, as BM_SimulationBox2d).
+void BM_SimulationVsReplayBox2d(benchmark::State& state) {
+  const Setup s = setupFor(static_cast<int>(state.range(0)));
+  const int warmup = 5, periods = static_cast<int>(state.range(1));
+  const scenario::ScenarioConfig c = transportByName(s);
+  std::vector<PointArray> forces;
+  forces.reserve(static_cast<std::size_t>((warmup + periods) * c.substeps));
+  {
+    scenario::Simulation recorded(c);
+    recorded.setStageHookForTesting([&](scenario::Stage stage, scenario::SimulationState& st) {
+      if (stage == scenario::Stage::Tracker) forces.push_back(st.forces_N);
+    });
+    for (int k = 0; k < warmup + periods; ++k) recorded.advance();
+  }
+  for (auto _ : state) {
+    scenario::Simulation simulation(c);
+    const PointArray start = simulation.state().positions_m;
+    for (int k = 0; k < warmup; ++k) simulation.advance();
+    const double loop_b0 = simulation.box2dStepSeconds();
+    auto t0 = Clock::now();
+    for (int k = 0; k < periods; ++k) simulation.advance();
+    const double loop_wall = std::chrono::duration<double>(Clock::now() - t0).count();
+    const double loop_box2d = simulation.box2dStepSeconds() - loop_b0;
+
+    engine::WorldDescription d = simulation.model().world;
+    const auto& plant = c.params<scenario::Box2dPlantParams>();
+    d.noise = engine::ActuatorNoise{c.sigma_m2_per_s, plant.kp_per_s};
+    d.solver = engine::SolverSettings{c.velocity_iterations, c.position_iterations};
+    engine::World world(d, start, c.seed ^ scenario::kActuatorNoiseStream);
+    const double h = c.substepSeconds();
+    std::size_t next = 0;
+    for (int k = 0; k < warmup * c.substeps; ++k) world.step(forces[next++], h, 1);
+    const double replay_b0 = world.box2dStepSeconds();
+    t0 = Clock::now();
+    for (int k = 0; k < periods * c.substeps; ++k) world.step(forces[next++], h, 1);
+    const double replay_wall = std::chrono::duration<double>(Clock::now() - t0).count();
+    const double replay_box2d = world.box2dStepSeconds() - replay_b0;
+
+    const double steps = static_cast<double>(periods) * c.substeps;
+    state.counters["loop_ms_per_period"] = 1e3 * loop_wall / periods;
+    state.counters["replay_ms_per_period"] = 1e3 * replay_wall / periods;
+    state.counters["loop/replay"] = loop_wall / replay_wall;
+    state.counters["loop/box2d"] = loop_wall / loop_box2d;
+    state.counters["replay/box2d"] = replay_wall / replay_box2d;
+    state.counters["box2d_ms_per_step"] = 1e3 * loop_box2d / steps;
+    state.counters["replay_box2d_ms_per_step"] = 1e3 * replay_box2d / steps;
+    state.counters["replay_exact"] = world.positions() == simulation.state().positions_m ? 1 : 0;
+  }
+}
+BENCHMARK(BM_SimulationVsReplayBox2d)
+    ->Args({1024, 500})
+    ->Args({10000, 100})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(1);
 
 // Distributed estimation against the central run of BM_SimulationBox2d/1024 (the same scenario):
 // estimator consensus (comm radius 0.1 m, one round a period) with controller feedback-local, and

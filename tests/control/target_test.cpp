@@ -8,7 +8,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <numbers>
+#include <sstream>
 #include <string>
 #include <unistd.h>
 
@@ -363,6 +365,160 @@ TEST(TargetTest, ImageOverThePixelBudgetIsRejectedFromItsHeader) {
   tga[14] = 0x00, tga[15] = 0x34;  // height 13312
   tga[16] = 32;                    // bits per pixel
   expectError("image:" + writeBytes("huge.tga", tga), "more than 64 Mpx");
+}
+
+
+// --- targets from arrays (npy:PATH, csv:PATH) ------------------------------------------------------
+
+// A .npy file as numpy.save writes it (version 1.0, C order), float64 or float32.
+std::string writeNpy(const std::string& name, const GridField& a, bool float32 = false,
+                     const std::string& shape_override = "") {
+  std::string header = std::string("{'descr': '") + (float32 ? "<f4" : "<f8") + "', 'fortran_order': False, 'shape': " +
+                       (shape_override.empty() ? "(" + std::to_string(a.rows()) + ", " + std::to_string(a.cols()) + ")"
+                                               : shape_override) +
+                       ", }";
+  while ((10 + header.size() + 1) % 64 != 0) header += ' ';
+  header += '\n';
+  std::string bytes = std::string("\x93NUMPY\x01\x00", 8);
+  bytes += static_cast<char>(header.size() & 0xff);
+  bytes += static_cast<char>(header.size() >> 8);
+  bytes += header;
+  for (Eigen::Index k = 0; k < a.size(); ++k) {
+    if (float32) {
+      const float f = static_cast<float>(a.data()[k]);
+      bytes.append(reinterpret_cast<const char*>(&f), 4);
+    } else {
+      bytes.append(reinterpret_cast<const char*>(a.data() + k), 8);
+    }
+  }
+  return writeBytes(name, bytes);
+}
+
+std::string csvOf(const GridField& a) {
+  std::ostringstream out;
+  out.precision(17);
+  out << "# a density, row 0 = smallest y\n";
+  for (Eigen::Index r = 0; r < a.rows(); ++r) {
+    for (Eigen::Index c = 0; c < a.cols(); ++c) out << (c ? "," : "") << a(r, c);
+    out << "\n";
+  }
+  return out.str();
+}
+
+TEST(TargetTest, ArrayOfTheGridShapeIsTakenCellForCellRowZeroAtTheBottom) {
+  const Grid g{12, 8, 1.5, 1.0};  // nx = 12, ny = 8
+  TargetOptions options;
+  options.smoothing_m = 0.0;
+  options.floor_fraction = 0.0;
+  GridField a = GridField::Zero(8, 12);
+  a(0, 3) = 2.0;  // bottom row
+  a(5, 10) = 1.0;
+  const GridField expected = (a / integrate(g, a)).eval();
+  for (const std::string& spec :
+       {"npy:" + writeNpy("a64.npy", a), "npy:" + writeNpy("a32.npy", a, true), "csv:" + writeBytes("a.csv", csvOf(a))}) {
+    const GridField p = makeTargetDensity(spec, g, CellMask(), options);
+    EXPECT_NEAR((p - expected).cwiseAbs().maxCoeff(), 0.0, 1e-12) << spec;
+    EXPECT_NEAR(integrate(g, p), 1.0, 1e-12);
+    EXPECT_EQ(p(0, 3), p.maxCoeff()) << "row 0 of the file is the smallest y";
+  }
+  // Fields written by a run (fields/p_star.npy is (T, ny, nx)) need one frame: a 3-D array is refused.
+  expectError("npy:" + writeNpy("three_d.npy", a, false, "(1, 8, 12)"), "2-D", CellMask(), options, g);
+}
+
+TEST(TargetTest, ArrayOfAnotherShapeIsStretchedOverTheArena) {
+  const Grid g{16, 16, 1.0, 1.0};
+  TargetOptions options;
+  options.smoothing_m = 0.0;
+  options.floor_fraction = 0.0;
+  GridField a = GridField::Zero(4, 8);
+  a.row(0).setConstant(1.0);  // the bottom quarter
+  const GridField p = makeTargetDensity("npy:" + writeNpy("stretch.npy", a), g, CellMask(), options);
+  EXPECT_GT(p.topRows(4).minCoeff(), 0.6 * p.maxCoeff());  // grid row 0 = smallest y
+  EXPECT_EQ(p.bottomRows(10).maxCoeff(), 0.0);
+}
+
+TEST(TargetTest, ArrayErrorsNameTheFileTheCellAndTheRule) {
+  GridField a = GridField::Constant(32, 32, 1.0);
+  a(4, 7) = -0.25;
+  expectError("npy:" + writeNpy("negative.npy", a), "row 4, column 7 is negative");
+  a(4, 7) = std::nan("");
+  expectError("npy:" + writeNpy("nan.npy", a), "row 4, column 7 is not finite");
+  expectError("csv:" + writeBytes("nan.csv", csvOf(a)), "row 4, column 7 is not finite");
+  expectError("npy:" + writeNpy("zero.npy", GridField::Zero(32, 32)), "no mass");
+  expectError("csv:" + writeBytes("ragged.csv", "1,2,3\n4,5\n"), "line 2 has 2 values");
+  expectError("csv:" + writeBytes("word.csv", "1,2\n3,abc\n"), "line 2 (row 1, column 1): 'abc' is not a number");
+  expectError("npy:" + writeBytes("not.npy", "hello"), "not a .npy file");
+  const std::string path = writeBytes("int.npy", "");
+  {
+    std::string h = "{'descr': '<i8', 'fortran_order': False, 'shape': (2, 2), }";
+    std::string bytes = std::string("\x93NUMPY\x01\x00", 8) + static_cast<char>(h.size()) + '\0' + h + std::string(32, '\0');
+    writeBytes("int.npy", bytes);
+  }
+  expectError("npy:" + path, "dtype '<i8' is not supported");
+  expectError("npy:" + path, path);
+  expectError("npy:" + writeNpy("short.npy", a, false, "(40, 32)"), "needs 10240 data bytes");
+  expectError("npy:", "no file given");
+  expectError("csv:" + tempDir().file("missing.csv"), "not found");
+}
+
+// Issue 17: a dim 16-bit image (its brightest pixel 100 of 65535, below one 8-bit step) was read at
+// 8 bits, where it is all black; it is read at its own depth.
+TEST(TargetTest, DimSixteenBitImageKeepsItsMass) {
+  const std::string png(
+      "\x89\x50\x4e\x47\x0d\x0a\x1a\x0a\x00\x00\x00\x0d\x49\x48\x44\x52\x00\x00\x00\x04\x00\x00\x00\x04\x10\x00\x00\x00"
+      "\x00\xdc\x0a\x1d\xe1\x00\x00\x00\x0f\x49\x44\x41\x54\x78\x9c\x63\x60\x60\x60\x48\x61\xc0\x0f\x00\x0c\xa4\x00\x65"
+      "\xcf\x68\xda\x47\x00\x00\x00\x00\x49\x45\x4e\x44\xae\x42\x60\x82",
+      72);
+  const std::string path = writeBytes("dim16.png", png);
+  TargetOptions options;
+  options.smoothing_m = 0.0;
+  options.floor_fraction = 0.0;
+  const Grid g{4, 4, 1.0, 1.0};
+  const GridField p = makeTargetDensity("image:" + path, g, CellMask(), options);
+  // All the mass in the one lit pixel: column 1 of the top row (row 3, the largest y).
+  EXPECT_NEAR(p(3, 1) * g.cellArea(), 1.0, 1e-9);
+}
+
+// Issue 17: characters the font lacks were dropped without a word.
+TEST(TargetTest, MissingGlyphsAreWarnedAbout) {
+  std::vector<std::string> warnings;
+  TargetOptions options;
+  options.warnings = &warnings;
+  // U+4E2D (a CJK ideograph): DejaVu has no CJK (it does draw some emoji, e.g. U+1F600).
+  makeTargetDensity("text:A\xe4\xb8\xad" "B", Grid{64, 32, 2.0, 1.0}, CellMask(), options);
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("without a glyph"), std::string::npos) << warnings[0];
+  EXPECT_NE(warnings[0].find("U+4E2D"), std::string::npos) << warnings[0];
+  warnings.clear();
+  makeTargetDensity("text:AB", Grid{64, 32, 2.0, 1.0}, CellMask(), options);
+  EXPECT_TRUE(warnings.empty());
+}
+
+// Issue 17: errors about the initial distribution say "initial", not "target".
+TEST(TargetTest, MessagesNameTheParameter) {
+  TargetOptions options;
+  options.parameter = "initial";
+  expectError("nosuch", "unknown initial 'nosuch'", CellMask(), options);
+  expectError("image:/nonexistent/x.png", "initial 'image:/nonexistent/x.png': file", CellMask(), options);
+}
+
+// checkTargetSpec refuses what makeTargetDensity would refuse from the spec and the header, and
+// decodes nothing: a file with a valid header but corrupt pixels passes the check.
+TEST(TargetTest, CheckingASpecReadsOnlyTheHeader) {
+  const TargetOptions options;
+  for (const char* spec : {"nosuch", "cosine:1,2", "image:", "image:/nonexistent/x.png", "image:/dev/zero", "text:"}) {
+    EXPECT_THROW(checkTargetSpec(spec, options), InputError) << spec;
+    EXPECT_THROW(makeTargetDensity(spec, Grid{8, 8, 1.0, 1.0}, CellMask(), options), InputError) << spec;
+  }
+  for (const char* spec : {"two-blobs", "cosine:1,2,0.5", "text:HI"}) EXPECT_NO_THROW(checkTargetSpec(spec, options));
+  EXPECT_THROW(checkTargetSpec("npy:", options), InputError);
+  EXPECT_THROW(checkTargetSpec("csv:" + writeBytes("check_word.csv", "1,x\n"), options), InputError);
+  EXPECT_NO_THROW(checkTargetSpec("csv:" + writeBytes("check_ok.csv", "1,2\n3,4\n"), options));
+  std::string bytes = std::string(std::istreambuf_iterator<char>(std::ifstream(brightTopRowImage(), std::ios::binary).rdbuf()), {});
+  bytes.resize(40);  // IHDR intact, pixels gone
+  const std::string truncated = writeBytes("header_only.png", bytes);
+  EXPECT_NO_THROW(checkTargetSpec("image:" + truncated, options));
+  EXPECT_THROW(makeTargetDensity("image:" + truncated, Grid{8, 8, 1.0, 1.0}, CellMask(), options), InputError);
 }
 
 }  // namespace

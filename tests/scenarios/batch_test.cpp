@@ -1,6 +1,7 @@
 #include <swarm/common/types.hpp>
 #include <swarm/render/line_plot.hpp>
 #include <swarm/scenario/batch.hpp>
+#include <swarm/scenario/run_directory.hpp>
 
 #include <gtest/gtest.h>
 
@@ -9,6 +10,7 @@
 #include <fstream>
 
 namespace b = swarm::scenario::batch;
+namespace sc = swarm::scenario;
 
 namespace {
 
@@ -92,6 +94,7 @@ TEST(BatchSummary, ParsesTheFiguresAndRejectsTruncatedFiles) {
   const std::string json =
       "{\n  \"scenario\": \"transport\",\n  \"interrupted\": false,\n  \"l2_error_initial\": 1.5,\n"
       "  \"l2_error_final\": 0.25,\n  \"wall_seconds\": 2e-1,\n  \"realtime_factor\": 12,\n"
+      "  \"version\": \"0.1.0\",\n  \"git_commit\": \"abc123\",\n  \"packing\": {\"required_area_fraction\": 2.44},\n"
       "  \"profile\": {\"kde\": 0.1, \"total\": 0.2},\n  \"warnings\": [\"a \\\"quoted\\\" b\"],\n"
       "  \"parameters\": {\"alpha\": 0.03, \"nested\": {\"x\": [1, 2, {}]}}\n}\n";
   const auto s = b::parseSummary(json);
@@ -101,6 +104,8 @@ TEST(BatchSummary, ParsesTheFiguresAndRejectsTruncatedFiles) {
   EXPECT_DOUBLE_EQ(s->l2_error_final, 0.25);
   EXPECT_DOUBLE_EQ(s->wall_seconds, 0.2);
   EXPECT_DOUBLE_EQ(s->realtime_factor, 12);
+  EXPECT_DOUBLE_EQ(s->required_area_fraction, 2.44);
+  EXPECT_EQ(s->version, "0.1.0 (git abc123)");
   EXPECT_FALSE(b::parseSummary(json.substr(0, json.size() / 2)).has_value());
   EXPECT_FALSE(b::parseSummary("{\"l2_error_initial\": 1, \"l2_error_final\": 1}").has_value());  // no interrupted
   const auto interrupted = b::parseSummary("{\"interrupted\": true, \"l2_error_initial\": 1, \"l2_error_final\": null}");
@@ -140,10 +145,14 @@ TEST(BatchRuns, CompletenessAndFiguresFromADirectory) {
   std::ofstream(dir / "summary.json") << "{\"interrupted\": false, \"l2_error_initial\": 2, \"l2_error_final\": 0.5}";
   std::ofstream(dir / "metrics.csv") << "t,l2_error,mass,mean_speed,max_speed,mean_target_speed,limited_fraction,contacts,max_overlap\n"
                                         "0,2,1,0,0,0,0.5,4,0.001\n0.1,1,1,0,0,0,0.25,2,0.003\n";
-  EXPECT_TRUE(b::runIsComplete(dir.string(), args));  // no command.txt: the summary is trusted
-  std::ofstream(dir / "command.txt") << "--quiet\n--set\nalpha=0.2\n";
+  // Issue 17: only the run's own record (run.json, complete, these arguments) makes it finished;
+  // a summary beside no run.json may be an earlier run's.
+  EXPECT_FALSE(b::runIsComplete(dir.string(), args));
+  sc::RunManifest(dir.string(), "transport", {"--quiet", "--set", "alpha=0.2"}, {}).finish(sc::RunState::Complete, 0);
   EXPECT_FALSE(b::runIsComplete(dir.string(), args));  // made with other parameters: rerun
-  std::ofstream(dir / "command.txt") << "--quiet\n--set\nalpha=0.1\n";
+  sc::RunManifest(dir.string(), "transport", args, {}).finish(sc::RunState::Failed, 1);
+  EXPECT_FALSE(b::runIsComplete(dir.string(), args));  // these parameters, but it failed
+  sc::RunManifest(dir.string(), "transport", args, {}).finish(sc::RunState::Complete, 0);
   EXPECT_TRUE(b::runIsComplete(dir.string(), args));
   const auto f = b::readRunFigures(dir.string());
   EXPECT_EQ(f.status, "ok");

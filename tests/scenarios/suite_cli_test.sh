@@ -45,6 +45,9 @@ check blob "$out/blob"
 check spell "$out/spell"
 "$bin/large" --duration 0.3 --quiet --robots 5000 --physics ideal --out "$out/large"
 check large "$out/large"
+# The 10,000-robot preset with its default Box2D in strips (physics-regions = auto: one per core).
+"$bin/large10k" --duration 0.3 --quiet --out "$out/large10k"
+check large10k "$out/large10k" physics_regions
 
 # Bad relay specs stop before the run with exit code 2 and a clear message.
 set +e
@@ -52,4 +55,18 @@ set +e
 set -e
 [[ $rc -eq 2 ]] || fail "relay: bad targets exit $rc"
 grep -q 'first target must start at 0' "$out/bad.err" || fail "relay: message: $(cat "$out/bad.err")"
+# engine_demo reads its options like the scenarios (issue 17): named errors with exit 2, --help.
+demo() {  # demo CODE SUBSTRING ARGS...
+  local code="$1" text="$2"; shift 2
+  set +e
+  local got; got=$("$bin/engine_demo" "$@" 2>&1); local rc=$?
+  set -e
+  [[ $rc -eq $code && "$got" == *"$text"* ]] || fail "engine_demo $* -> exit $rc (want $code): $got"
+}
+demo 2 "GiB" --robots 2000000000
+demo 2 "--robots = '1e3': not an integer" --robots 1e3
+demo 2 "--seconds = 'abc': not a number" --seconds abc
+demo 2 "unknown option '--robot'" --robot 5
+demo 0 "usage: engine_demo" --help
+demo 0 "mean Box2D step" --robots 50 --seconds 1
 echo "suite_cli: all scenarios ran"

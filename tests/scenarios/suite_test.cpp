@@ -1,6 +1,7 @@
 // The scenario suite's semantics (docs/scenarios.md): packing check and cap, failures, relay
 // switches, mixed proportions, obstacle layouts, recovery report.
 #include <swarm/scenario/builtin_parts.hpp>
+#include <swarm/scenario/outputs.hpp>
 #include <swarm/scenario/simulation.hpp>
 #include <swarm/scenario/suite.hpp>
 
@@ -45,8 +46,9 @@ TEST(Crowding, FeasibleTargetIsCappedAtThePackingLimitWithMassOne) {
   c.feasible_target = true;
   Simulation simulation(c);
   const auto& m = simulation.model();
-  const double cap = control::kHexagonalPackingFraction / (1024 * M_PI * 0.01 * 0.01);
-  EXPECT_NEAR(m.packing.cap_density_per_m2, cap, 1e-9);
+  // By hand: 1024 discs of 10 mm cover 1024 pi 0.01^2 = 0.32169909 m^2; 0.9069 / 0.32169909 = 2.8190941 /m^2.
+  const double cap = 2.8190941;
+  EXPECT_NEAR(m.packing.cap_density_per_m2, cap, 1e-7);
   EXPECT_LE(m.p_star.maxCoeff(), cap * (1 + 1e-12));
   EXPECT_NEAR(control::integrate(m.grid, m.p_star), 1.0, 1e-12);
   EXPECT_GT(m.p_star_uncapped.maxCoeff(), 2.0 * cap);
@@ -172,6 +174,22 @@ TEST(Mixed, TwoRadiiInTheGivenProportion) {
     EXPECT_EQ((m.radius_m.segment(block * 40, 40).array() == 0.01).count(), 10);
 }
 
+// The packing check counts each robot's own disc: by hand, 300 robots of 5 mm and 100 of 10 mm cover
+// pi (300 * 0.005^2 + 100 * 0.01^2) = pi 0.0175 = 0.054977871 m^2, so the cap is 0.9069 / 0.054977871
+// = 16.495728 /m^2 (with every robot at 5 mm it would be 28.87, at 10 mm 7.22). Tolerance: the last
+// printed digit.
+TEST(Mixed, PackingCountsTheDiscAreaOfBothTypes) {
+  ScenarioConfig c = small("box2d", 400);
+  c.fraction_b = 0.25;
+  c.radius_b_m = 0.01;
+  c.mass_b_kg = 0.04;
+  Simulation simulation(c);
+  const auto& m = simulation.model();
+  ASSERT_EQ(m.robots_b, 100);
+  EXPECT_NEAR(m.packing.cap_density_per_m2, 16.495728, 1e-6);
+  EXPECT_NEAR(m.packing.required_area_fraction / m.p_star_uncapped.maxCoeff(), 0.054977871, 1e-9);
+}
+
 TEST(Obstacles, GapWallLeavesThreeGapsAndPillarsAreStaggered) {
   ScenarioConfig c;
   c.obstacle_layout = "gap-wall";
@@ -229,6 +247,58 @@ TEST(SummaryNumbers, FindsNestedKeysAndRejectsNull) {
   EXPECT_EQ(findJsonNumber(json, "b"), -2e-3);
   EXPECT_FALSE(findJsonNumber(json, "c").has_value());
   EXPECT_FALSE(findJsonNumber(json, "d").has_value());
+}
+
+// Issue 17: a run in which no robot failed reported a peak of 0 after the failure; there is none.
+TEST(Failures, NoFailureWithinTheRunHasNoPeak) {
+  ScenarioConfig c = small("ideal");
+  c.params<FailureParams>().fail_fraction = 0.3;
+  c.params<FailureParams>().fail_time_s = 5.0;  // after the end
+  Simulation simulation(c);
+  for (int step = 0; step < 10; ++step) simulation.advance();
+  const FailureBehaviour& failures = *simulation.behaviour<FailureBehaviour>();
+  ASSERT_FALSE(failures.happened());
+  JsonObject summary;
+  failures.writeSummary(summary, RunHistory{{0.0, 0.1}, {1.0, 0.9}});
+  EXPECT_NE(summary.str().find("\"l2_error_peak_after\": null"), std::string::npos) << summary.str();
+  EXPECT_NE(summary.str().find("\"peak_time_s\": null"), std::string::npos) << summary.str();
+  EXPECT_TRUE(std::isnan(measureRecovery({0.0, 1.0}, {1.0, 0.5}, 2.0).l2_peak_after));  // no sample after it
+}
+
+// Issue 17: limited_fraction counted robots that had failed (their targets are zero).
+TEST(Failures, NoRobotIsLimitedOnceEveryRobotHasVanished) {
+  for (const std::string physics : {"ideal", "box2d"}) {
+    ScenarioConfig c = small(physics);
+    c.max_speed_m_per_s = 0.001;  // every target is limited while robots respond
+    c.params<FailureParams>().fail_fraction = 1.0;
+    c.params<FailureParams>().fail_time_s = 0.1;
+    c.params<FailureParams>().fail_mode = FailMode::Vanish;
+    Simulation simulation(c);
+    EXPECT_GT(simulation.state().limited_count, 100) << physics;
+    for (int step = 0; step < 10; ++step) simulation.advance();
+    ASSERT_TRUE(simulation.behaviour<FailureBehaviour>()->happened());
+    EXPECT_EQ(simulation.state().limited_count, 0) << physics;
+  }
+}
+
+// Issue 17: point robots went through obstacles (only a warning said so); they are held by them.
+TEST(Obstacles, PointRobotsStayOutOfObstacles) {
+  ScenarioConfig c = small("ideal", 2000);
+  c.obstacle_layout = "pillars";
+  c.sigma_m2_per_s = 0.002;  // they try hard
+  Simulation simulation(c, makeLayoutObstacles(c));
+  EXPECT_FALSE(hasWarning(simulation, "ignores obstacles"));
+  const auto inside = [&] {
+    int count = 0;
+    const PointArray& p = simulation.state().positions_m;
+    for (Eigen::Index i = 0; i < p.rows(); ++i) count += engine::isInsideAnyObstacle(simulation.model().world, p.row(i).transpose());
+    return count;
+  };
+  EXPECT_EQ(inside(), 0);
+  for (int step = 0; step < 50; ++step) {
+    simulation.advance();
+    ASSERT_EQ(inside(), 0) << "at step " << step;
+  }
 }
 
 }  // namespace

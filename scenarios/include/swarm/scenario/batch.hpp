@@ -44,6 +44,7 @@ struct ScenarioCatalog {
   std::map<std::string, std::string> parameters;  // name or alias -> canonical name
   std::map<std::string, std::vector<std::string>> parts;  // "plant" / "estimator" / "controller" -> names
   static ScenarioCatalog parse(const std::string& listing);
+  bool operator==(const ScenarioCatalog&) const = default;
 };
 // Runs `executable --list-parameters`. Throws std::runtime_error if it fails.
 ScenarioCatalog queryScenarioCatalog(const std::string& executable);
@@ -83,6 +84,9 @@ struct Summary {
   bool interrupted = true;
   double l2_error_initial = 0, l2_error_final = 0, wall_seconds = 0, realtime_factor = 0,
          simulated_seconds = 0;
+  // packing.required_area_fraction: the disc area fraction p*'s peak asks for (NaN if absent).
+  double required_area_fraction = std::numeric_limits<double>::quiet_NaN();
+  std::string version;  // "version (git commit)" of the run's executable ("" if absent)
 };
 // Null if the file is absent or does not parse (a truncated or foreign file).
 std::optional<Summary> readSummary(const std::string& path);
@@ -122,8 +126,8 @@ RunFigures readRunFigures(const std::string& run_dir);
 std::vector<RunFigures> readAllRunFigures(const std::vector<RunSpec>& runs, const std::string& runs_dir,
                                           const std::string& tool);
 
-// True if run_dir holds a finished run of exactly these arguments (summary.json parses,
-// "interrupted": false, and the recorded command line matches).
+// True if run_dir holds a finished run of exactly these arguments: its run.json says "complete"
+// with these arguments, and summary.json parses with "interrupted": false.
 bool runIsComplete(const std::string& run_dir, const std::vector<std::string>& arguments);
 
 // --- the job pool ----------------------------------------------------------------------------
@@ -150,6 +154,22 @@ PoolResult runPool(const std::string& executable, const std::vector<RunSpec>& ru
 // One-line outcome, printed always: "sweep: 4 runs: 2 run, 2 already done, 0 failed (12.3 s)".
 std::string finalLine(const std::string& prefix, const PoolResult& result, double seconds);
 
+// Throws InputError("setting 'NAME' is rejected by SCENARIO: its message") unless the scenario
+// accepts `query` (a --print-config command line) with --set k=v for each of `varied`. The report
+// tools check every setting so before anything runs.
+void checkSettingAccepted(const std::string& executable, const std::string& scenario, std::vector<std::string> query,
+                          const std::string& setting, const std::vector<Assignment>& varied);
+
+// A report tool's runs (robustness, distributed): runs_dir created, the pool run with the stop
+// signals forwarded, each failure named on stderr as "<tool>: run NAME failed; see LOG", the
+// figures read and out/runs.csv written.
+struct BatchRuns {
+  PoolResult result;
+  std::vector<RunFigures> figures;
+};
+BatchRuns runReportBatch(const std::string& tool, const std::string& executable, const std::vector<RunSpec>& runs,
+                         const std::string& out, const std::string& runs_dir, int jobs);
+
 // --- the tools' own command lines ------------------------------------------------------------
 
 // One option of a batch tool (sweep, robustness). Values are read by the parameter table's own
@@ -168,7 +188,8 @@ ToolOption switchOption(std::string flag, std::string help, bool& target);
 ToolOption setOption(std::vector<Assignment>& target, std::vector<std::string> controlled,
                      std::function<std::string(const std::string&)> controlled_reason);
 
-// Parses argv[1..]: --flag V, --flag=V, switches, -h/--help (sets *help). Other words go to
+// Parses argv[1..]: --flag V, --flag=V, switches, -h/--help (sets *help), --version (prints the version
+// line and exits 0). Other words go to
 // *positional, or are an error when it is null. Throws InputError naming the flag, value and range.
 void parseToolOptions(int argc, const char* const* argv, const std::vector<ToolOption>& options,
                       std::vector<std::string>* positional, bool* help);

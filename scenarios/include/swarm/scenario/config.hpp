@@ -61,6 +61,7 @@ struct ScenarioConfig {
   // Arena
   double arena_width_m = 1.0;
   double arena_height_m = 1.0;
+  std::string obstacle_file;            // TOML list of circles, boxes and polygons, added to the layout's ("" = none)
   std::string obstacle_layout = "none";  // none | gap-wall | pillars (used when the scenario has no own obstacles)
   double gap_width_m = 0.06;           // width of each gap of the gap-wall
 
@@ -93,6 +94,12 @@ struct ScenarioConfig {
   int velocity_iterations = 8;
   int position_iterations = 3;
 
+  // Evaluation: metrics independent of the run's estimator, from positions at sample times (evaluation.hpp)
+  bool evaluation_metrics = true;      // off: metrics.csv without them, contacts from Box2D's list (to measure their cost)
+  double reference_bandwidth_m = 0.0;  // the fixed KDE bandwidth of l2_error_reference; 0 = 0.045 m * sqrt(W H / 1 m^2)
+  int sliced_directions = 16;          // K of the sliced Wasserstein distance
+  double region_mass_fraction = 0.5;   // the target's top-mass level set holds at least this much of p*
+
   // Outputs
   std::string out_dir;                 // empty = out/<scenario>
   bool trajectory = false;
@@ -102,8 +109,11 @@ struct ScenarioConfig {
   double fps = 30.0;                   // frames per simulated second
   int frame_width_px = 1920;
   int frame_height_px = 1080;
-  std::string layout = "swarm,field/density,target";  // 2 x 2 suits 16:9 frames
+  std::string layout = "auto";         // panels arranged to fill the frame's aspect ratio (render/layout.hpp)
+  double arrow_scale_m_per_s = 0.0;    // the field speed drawn one arrow step long; 0 = the speed limit in
+                                       // frames, the run's median in the figure
   std::vector<double> figure_times_s;  // empty = no figure
+  std::string figure_rows = "swarm,density,field";  // rows of the figure: swarm, density, target, field, error
   bool comm_graph_overlay = true;      // draw the communication graph over the swarm (distributed estimators)
   int local_robot = 0;                 // whose own estimate the `local` panel shows
   bool quiet = false;
@@ -227,8 +237,18 @@ bool isRobotTypeB(int index, double fraction_b);
 int robotsOfTypeB(int robots, double fraction_b);
 
 // Checks relations between parameters (radius against arena, the chosen parts' own relations,
-// memory needed for N, ...). Throws InputError. Returns warnings to print.
+// memory needed for N, what a control period's clock can honour, target specs and image headers,
+// ...). Throws InputError. Returns warnings to print. Fast: builds nothing, decodes no image.
 std::vector<std::string> validateConfig(const ScenarioConfig& config);
+
+// Throws InputError if `robots` robots of this plant would need more than 80% of physical memory
+// (checked before anything is allocated).
+void checkRobotMemory(const std::string& plant_name, int robots);
+
+// The most control periods a run may have: step counts and times stay exact in a double.
+inline constexpr double kMaxControlPeriods = 9007199254740992.0;  // 2^53
+// The number of control periods of a run (duration / dt, rounded), at most kMaxControlPeriods.
+std::int64_t controlPeriods(const ScenarioConfig& config);
 
 // The resolved configuration as a TOML document that --config reads back.
 std::string formatConfigToml(const ScenarioConfig& config);

@@ -5,6 +5,7 @@
 #include <swarm/engine/world_description.hpp>
 #include <swarm/scenario/config.hpp>
 
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -18,13 +19,19 @@ namespace swarm::scenario {
 //   pillars:  discs of radius 0.06 min(W, H) in 3 staggered columns at x = 0.35 W, 0.5 W, 0.65 W
 //             (4, 3, 4 discs), so every path across passes between pillars.
 std::vector<engine::Obstacle> makeLayoutObstacles(const ScenarioConfig& config);
+// Obstacles from a TOML file (obstacle-file): arrays of tables `circle` (center = [x, y], radius),
+// `box` (center, half_extents = [hx, hy], angle = rad, optional) and `polygon` (vertices = [[x, y], ...]),
+// in metres; each validated like the built-in layouts inside `arena`. InputError names the file,
+// the element (`box[1]`), the key and the rule.
+std::vector<engine::Obstacle> readObstacleFile(const std::string& path, const engine::Arena& arena);
 
 // How the error recovers from a failure at fail_time_s, from sampled (t, l2_error).
 struct RecoveryReport {
   double l2_before = 0.0;       // last sample before fail_time
-  double l2_peak_after = 0.0;   // largest sample at or after fail_time
+  // Largest sample at or after fail_time, and its time; NaN (null in JSON) when there is none.
+  double l2_peak_after = std::numeric_limits<double>::quiet_NaN();
   double l2_final = 0.0;        // last sample
-  double peak_time_s = 0.0;
+  double peak_time_s = std::numeric_limits<double>::quiet_NaN();
   std::optional<double> recovery_time_s;  // from fail_time to the first sample after the peak
                                           // within factor * l2_before; 0 if the error never left
                                           // that band, empty if it never came back
