@@ -30,7 +30,7 @@ double wrapAngle(double angle_rad) {
 
 bool wheelSpeedsFor(const DiffDriveTracking& t, double vx, double vy, double heading_rad, signed char& reversing,
                     double* wheels) {
-  const double speed = std::hypot(vx, vy);
+  const double speed = std::sqrt(vx * vx + vy * vy);  // not hypot: speeds never overflow, and it is per robot and substep
   if (!(speed >= t.deadband_m_per_s) || speed == 0.0) {  // no direction worth turning for
     wheels[0] = wheels[1] = 0.0;
     return false;

@@ -55,9 +55,9 @@ void validateWheelModel(const WheelModel& w, const WorldDescription& description
 //   moves    x[k+1] = x[k] + h u[k+1] f(theta[k]),  theta[k+1] = theta[k] + h w[k+1]
 // xi and zeta are independent (sum and difference of iid wheel noises), so the heading is a Gaussian
 // process independent of u and E[f(theta_j) . f(theta_k)] = exp(-Var(theta_j - theta_k) / 2). The
-// long-run MSD per substep is h^2 sum_n C_u(n) E cos(dtheta(n)). The speed the sideways friction takes
-// each substep (u (1 - cos(h w))) is left out: with it the model over-corrected by 10-40% against the
-// measurement (docs/engine.md), without it it is within the measurement's error where it is valid.
+// long-run MSD per substep is h^2 sum_n C_u(n) E cos(dtheta(n)). The sideways friction carries the
+// forward speed onto the new heading (DiffDriveWorld::step), so turning does not change u and the
+// model holds until Box2D's per-step clamps cut in (docs/engine.md).
 double wheelNoiseMsdPerSubstep(double variance, const WheelModel& w, double radius_m) {
   const double h = w.substep_s;
   const double a = w.wheel_gain_per_s * h;
@@ -130,6 +130,7 @@ struct DiffDriveWorld::Impl {
   std::vector<b2Body*> robots;
   std::vector<double> noise_std_m_per_s;  // per wheel, per robot
   std::vector<char> frozen;
+  std::vector<b2Rot> heading_before_step;  // per robot, for the sideways friction after the step
   Rng rng;
   PointArray positions_m, velocities_m_per_s, forces_N;
   ScalarArray headings_rad, angular_velocities_rad_per_s;
@@ -174,6 +175,7 @@ DiffDriveWorld::DiffDriveWorld(const WorldDescription& description, const WheelM
   w.robots.reserve(n);
   w.noise_std_m_per_s.reserve(n);
   w.frozen.assign(n, 0);
+  w.heading_before_step.assign(n, b2Rot(0.0f));
   double calibrated_radius = -1.0, calibrated_std = 0.0;  // one or two robot types: calibrate per radius
   for (int i = 0; i < n; ++i) {
     const RobotBody& body = description.robots[i];
@@ -215,8 +217,9 @@ void DiffDriveWorld::step(const PointArray& wheel_speeds, int substeps) {
       if (w.frozen[i]) continue;
       b2Body* b = w.robots[i];
       const double m = w.description.robots[i].mass_kg;
-      const double angle = b->GetAngle();
-      const double c = std::cos(angle), sn = std::sin(angle);
+      const b2Rot& heading = b->GetTransform().q;  // Box2D keeps cos and sin of the angle
+      const double c = heading.c, sn = heading.s;
+      w.heading_before_step[i] = heading;
       const b2Vec2 v = b->GetLinearVelocity();
       const double omega = b->GetAngularVelocity();
       // Wheel servos: left wheel at +track/2 along the left normal n = (-sin, cos), right at -track/2.
@@ -242,22 +245,31 @@ void DiffDriveWorld::step(const PointArray& wheel_speeds, int substeps) {
     const auto start = std::chrono::steady_clock::now();
     w.world.Step(static_cast<float>(h), w.description.solver.velocity_iterations, w.description.solver.position_iterations);
     w.box2d_step_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    // Wheels' sideways friction, after the step: it cancels what the turn (the velocity keeps the old
-    // heading) and contacts left sideways. At the axle points the lateral velocity is the centre's
-    // (the turn adds forward speed only), so it is one impulse through the centre, without torque.
+    // Wheels' sideways friction, after the step. The step moved the velocity along the old heading f0;
+    // rolling wheels turn it with the body, so the forward speed u = v.f0 is carried onto the new
+    // heading f1 (v -> u f1), and what contacts pushed sideways is cancelled. The turning part,
+    // m u (f1 - f0), is normal to the step's mid heading: the discrete form of the centripetal friction
+    // force, which does no work (cancelling only v.n1 would lose u (1 - cos) of the speed a substep).
+    // At the axle points the lateral velocity is the centre's (the turn adds forward speed only), so it
+    // is one impulse through the centre, without torque.
     int sliding = 0;
     for (int i = 0; i < n; ++i) {
       if (w.frozen[i]) continue;
       b2Body* b = w.robots[i];
-      const double angle = b->GetAngle();
-      const double c = std::cos(angle), sn = std::sin(angle);
+      const b2Rot& f0 = w.heading_before_step[i];
+      const b2Rot& f1 = b->GetTransform().q;
       const b2Vec2 v = b->GetLinearVelocity();
-      double impulse = -w.description.robots[i].mass_kg * (-v.x * sn + v.y * c);
-      if (std::abs(impulse) > largest_impulse) {
-        impulse = std::copysign(largest_impulse, impulse);
+      const double m = w.description.robots[i].mass_kg;
+      const double u = v.x * f0.c + v.y * f0.s;
+      double jx = m * (u * f1.c - v.x), jy = m * (u * f1.s - v.y);
+      const double squared = jx * jx + jy * jy;
+      if (squared > largest_impulse * largest_impulse) {
+        const double scale_down = largest_impulse / std::sqrt(squared);
+        jx *= scale_down;
+        jy *= scale_down;
         ++sliding;
       }
-      b->ApplyLinearImpulseToCenter(b2Vec2(static_cast<float>(-sn * impulse), static_cast<float>(c * impulse)), false);
+      b->ApplyLinearImpulseToCenter(b2Vec2(static_cast<float>(jx), static_cast<float>(jy)), false);
     }
     w.sliding = sliding;
   }

@@ -69,7 +69,8 @@ class DiffDrivePlant final : public Plant {
       std::snprintf(turn_text, sizeof turn_text, "%.2f", turn);
       context.warnings.push_back("plant diff-drive: at sigma " + formatDouble(c.sigma_m2_per_s) +
                                  " the wheel noise turns a robot by " + turn_text +
-                                 " rad per substep, beyond the calibrated range (0.3): free robots will not "
+                                 " rad per substep, beyond the calibrated range (" + formatDouble(engine::kWheelNoiseCalibratedTurnRad) +
+                                 "): free robots will not "
                                  "diffuse at sigma (docs/engine.md; more substeps, a wider track or a smaller sigma)");
     }
     substeps_ = c.substeps;

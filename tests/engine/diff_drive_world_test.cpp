@@ -168,26 +168,27 @@ double measuredDiffusionRatio(double sigma, double h, int robots, double window_
 TEST(DiffDriveNoise, FreeRobotsHoldingStillDiffuseWithSigma) {
   struct Case {
     double sigma, h;
-  } cases[] = {{1e-4, 0.005}, {2e-5, 0.002}};
+  } cases[] = {{1e-4, 0.005}, {2e-5, 0.002}, {5e-4, 0.005}};  // the last: the paper's sigma, 0.37 rad a substep
   for (const Case& c : cases) {
     const double ratio = measuredDiffusionRatio(c.sigma, c.h, 1500, 4.0);
-    std::printf("sigma %.1e, h %.3f s: MSD / (4 sigma t) = %.3f (wheel noise std %.3f m/s)\n", c.sigma, c.h, ratio,
-                wheelNoiseStd(c.sigma, defaultWheels(c.h), 0.005));
+    const double sw = wheelNoiseStd(c.sigma, defaultWheels(c.h), 0.005);
+    std::printf("sigma %.1e, h %.3f s: MSD / (4 sigma t) = %.3f (wheel noise std %.3f m/s, turn %.3f rad a substep)\n",
+                c.sigma, c.h, ratio, sw, wheelNoiseTurnPerSubstep(sw * sw, defaultWheels(c.h), 0.005));
     EXPECT_NEAR(ratio, 1.0, 0.10);
   }
 }
 
-// Beyond the calibrated range (the plant warns there): at the paper's sigma = 5e-4 with 5 mm robots
-// the noise turns a robot by ~0.37 rad per substep; the heading decorrelates within a forward run
-// faster than the Gaussian model says, and free robots diffuse slower than sigma (0.72 measured).
+// Beyond the calibrated range (the plant warns there): at sigma = 2e-3 with 5 mm robots the noise
+// turns a robot by ~1.35 rad per substep, Box2D's per-step rotation and translation clamps cut in,
+// and free robots diffuse at 2.3x sigma (measured).
 TEST(DiffDriveNoise, OutsideTheCalibratedRangeTheWarningIsWarranted) {
   const WheelModel w = defaultWheels(0.005);
-  const double s = wheelNoiseStd(5e-4, w, 0.005);
+  const double s = wheelNoiseStd(2e-3, w, 0.005);
   EXPECT_GT(wheelNoiseTurnPerSubstep(s * s, w, 0.005), kWheelNoiseCalibratedTurnRad);
-  const double inside = wheelNoiseStd(1e-4, w, 0.005);
+  const double inside = wheelNoiseStd(5e-4, w, 0.005);
   EXPECT_LT(wheelNoiseTurnPerSubstep(inside * inside, w, 0.005), kWheelNoiseCalibratedTurnRad);
-  const double ratio = measuredDiffusionRatio(5e-4, 0.005, 500, 4.0);
-  std::printf("sigma 5e-4 (outside): MSD / (4 sigma t) = %.3f\n", ratio);
+  const double ratio = measuredDiffusionRatio(2e-3, 0.005, 500, 4.0);
+  std::printf("sigma 2e-3 (outside): MSD / (4 sigma t) = %.3f\n", ratio);
   EXPECT_GT(std::abs(ratio - 1.0), 0.10);
 }
 
@@ -223,7 +224,7 @@ TEST(DiffDriveDeterminism, SameSeedSameStateBitForBit) {
   const std::uint64_t a = runSeeded(42);
   EXPECT_EQ(a, runSeeded(42));
   EXPECT_NE(a, runSeeded(43));
-  EXPECT_EQ(a, 0x3dd31217240c48b2ull) << std::hex << "hash 0x" << a;  // pinned: Debian's Box2D 2.4.1, x86-64
+  EXPECT_EQ(a, 0x8b52ce131f9e646dull) << std::hex << "hash 0x" << a;  // pinned: Debian's Box2D 2.4.1, x86-64
 }
 
 TEST(DiffDriveWorldInput, RejectsWheelsOutsideTheRobotAndAnOvershootingServo) {

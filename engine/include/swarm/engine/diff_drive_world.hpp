@@ -32,10 +32,10 @@ double wheelNoiseStd(double sigma_m2_per_s, const WheelModel& wheels, double rad
 // what wheelNoiseStd inverts (exposed for tests and docs).
 double wheelNoiseMsdPerSubstep(double wheel_noise_variance, const WheelModel& wheels, double radius_m);
 // The same loop's heading change per substep from that noise, std (rad). The calibration holds
-// (measured within 10%) while it is below about 0.3 rad; beyond, Box2D's rotation clamp and the
-// wheels' sideways friction limit take over (docs/engine.md).
+// (measured within 10%) while it is below about 0.7 rad; beyond, Box2D's per-step rotation and
+// translation clamps take over (docs/engine.md).
 double wheelNoiseTurnPerSubstep(double wheel_noise_variance, const WheelModel& wheels, double radius_m);
-inline constexpr double kWheelNoiseCalibratedTurnRad = 0.3;
+inline constexpr double kWheelNoiseCalibratedTurnRad = 0.7;
 
 // Throws InputError naming the field: non-finite or non-positive values, a track wider than a
 // robot's diameter, a wheel servo that overshoots at the substep (gain * h * max(1, track^2 /
