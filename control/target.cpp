@@ -255,21 +255,18 @@ ImageHeader readImageHeader(const std::string& what, const std::string& path) {
 
 // Rec. 709 luma of (gamma-encoded) RGBA pixels with `max` full scale, times alpha, in [0, 1].
 template <class Channel>
-float brightestLuminance(const Channel* rgba, std::size_t pixels, float max, std::vector<float>& luminance) {
+void fillLuminance(const Channel* rgba, std::size_t pixels, float max, std::vector<float>& luminance) {
   luminance.resize(pixels);
-  float brightest = 0.0f;
   for (std::size_t p = 0; p < pixels; ++p) {
     const Channel* c = rgba + 4 * p;
     const float luma = 0.2126f * c[0] + 0.7152f * c[1] + 0.0722f * c[2];
     luminance[p] = luma * (c[3] / max) / max;  // transparent counts as black
-    brightest = std::max(brightest, luminance[p]);
   }
-  return brightest;
 }
 
-// image:PATH -> the luminance of the pixels (16-bit images at their full depth), stretched over the
-// arena, top row at the top.
-GridField makeImage(const std::string& what, const std::string& path, const Grid& grid) {
+}  // namespace
+
+LuminanceImage readImageLuminance(const std::string& what, const std::string& path) {
   const ImageHeader header = readImageHeader(what, path);
   const std::string bytes = readFileBytes(path, what);
   const auto* data = reinterpret_cast<const stbi_uc*>(bytes.data());
@@ -278,26 +275,38 @@ GridField makeImage(const std::string& what, const std::string& path, const Grid
   if (!stbi_info_from_memory(data, size, &w, &h, &channels) || w != header.w || h != header.h ||
       (bytes[0] == 'P' && (bytes[1] == '5' || bytes[1] == '6')))
     throw InputError(what + ": '" + path + "' changed while it was read");
-  std::vector<float> luminance;
-  float brightest = 0.0f;
+  LuminanceImage image;
   if (header.sixteen_bit) {  // 8 bits would round a dim 16-bit image to black
     using PixelPtr = std::unique_ptr<stbi_us, decltype(&stbi_image_free)>;
     PixelPtr pixels(stbi_load_16_from_memory(data, size, &w, &h, &channels, 4), &stbi_image_free);
     if (!pixels)
       throw InputError(what + ": '" + path + "' could not be decoded (corrupt: " + stbi_failure_reason() + ")");
-    brightest = brightestLuminance(pixels.get(), static_cast<std::size_t>(w) * h, 65535.0f, luminance);
+    fillLuminance(pixels.get(), static_cast<std::size_t>(w) * h, 65535.0f, image.luminance);
   } else {
     using PixelPtr = std::unique_ptr<stbi_uc, decltype(&stbi_image_free)>;
     PixelPtr pixels(stbi_load_from_memory(data, size, &w, &h, &channels, 4), &stbi_image_free);
     if (!pixels)
       throw InputError(what + ": '" + path + "' could not be decoded (corrupt: " + stbi_failure_reason() + ")");
-    brightest = brightestLuminance(pixels.get(), static_cast<std::size_t>(w) * h, 255.0f, luminance);
+    fillLuminance(pixels.get(), static_cast<std::size_t>(w) * h, 255.0f, image.luminance);
   }
+  image.width_px = w;
+  image.height_px = h;
+  return image;
+}
+
+namespace {
+
+// image:PATH -> the luminance of the pixels (16-bit images at their full depth), stretched over the
+// arena, top row at the top.
+GridField makeImage(const std::string& what, const std::string& path, const Grid& grid) {
+  const LuminanceImage image = readImageLuminance(what, path);
+  const float brightest = *std::max_element(image.luminance.begin(), image.luminance.end());
   if (brightest <= 0.0f)
     throw InputError(what + ": '" + path +
                      "' is all black (or fully transparent): no bright pixels to become mass");
   // Stretched over the whole arena: the pixels need not be square in metres.
-  return resampleRaster(luminance, w, h,
+  const int w = image.width_px, h = image.height_px;
+  return resampleRaster(image.luminance, w, h,
                         {0.0, grid.height_m, grid.width_m / w, grid.height_m / h}, grid);
 }
 

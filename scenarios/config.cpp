@@ -274,9 +274,10 @@ std::deque<ParameterSpec> buildCoreParameterSpecs(const PartRegistry& registry) 
                       coreField(&C::obstacle_layout), {"none", "gap-wall", "pillars"}));
   add(numberParameter("gap-width", "m", "width of each gap of the gap-wall", coreField(&C::gap_width_m),
                       Range::positive()));
-  add(textParameter("obstacle-file", "a TOML file of obstacles added to the layout's: [[circle]] center, radius; "
-                    "[[box]] center, half_extents, angle (rad); [[polygon]] vertices (convex, 3 to 8) (docs/usage.md)",
-                    coreField(&C::obstacle_file), "a path, or empty for none", true));
+  add(textParameter("obstacle-file", "obstacles added to the layout's: a TOML file ([[circle]] center, radius; "
+                    "[[box]] center, half_extents, angle (rad); [[polygon]] vertices, convex, 3 to 8), or image:PATH, "
+                    "a mask stretched over the arena whose dark pixels (luminance < 0.5) become boxes (docs/usage.md)",
+                    coreField(&C::obstacle_file), "a TOML path, image:PATH (PNG), or empty for none", true));
 
   section = "time";
   add(numberParameter("duration", "s", "simulated time", coreField(&C::duration_s), Range::positive()));

@@ -3,6 +3,8 @@
 #include <swarm/scenario/outputs.hpp>
 
 #include <swarm/common/files.hpp>
+#include <swarm/common/format.hpp>
+#include <swarm/control/target.hpp>
 #include <swarm/engine/world_description.hpp>
 
 #include <toml++/toml.h>
@@ -13,6 +15,45 @@
 #include <optional>
 
 namespace swarm::scenario {
+
+namespace {
+
+const std::string kObstacleMaskPrefix = "image:";
+
+// Each obstacle checked alone by the engine's rules (inside the arena, sizes, convexity); the
+// message names the file (`what`) and the element (names[k]).
+void validateEachObstacle(const std::vector<engine::Obstacle>& obstacles, const std::vector<std::string>& names,
+                          const std::string& what, const engine::Arena& arena) {
+  for (std::size_t k = 0; k < obstacles.size(); ++k) {
+    engine::WorldDescription alone;
+    alone.arena = arena;
+    alone.obstacles = {obstacles[k]};
+    alone.robots = {engine::RobotBody{}};
+    try {
+      engine::validateDescription(alone);
+    } catch (const InputError& e) {
+      std::string message = e.what();
+      if (const auto at = message.find("obstacles[0]"); at != std::string::npos) message.replace(at, 12, names[k]);
+      throw InputError(what + ": " + message);
+    }
+  }
+}
+
+// The edge of pixel `index` of `count` along a side of `length_m` (index 0 at 0, index count at the
+// far edge exactly, so that boxes along the walls end on them).
+double pixelEdge(int index, int count, double length_m) {
+  return index == count ? length_m : length_m * index / count;
+}
+
+// Centre and half extent of [lo, hi] with centre +- half inside [lo, hi] in floating point too (the
+// engine checks the corners exactly against the arena).
+void centreAndHalf(double lo, double hi, double& centre, double& half) {
+  centre = 0.5 * (lo + hi);
+  half = 0.5 * (hi - lo);
+  while (centre + half > hi || centre - half < lo) half = std::nextafter(half, 0.0);
+}
+
+}  // namespace
 
 std::vector<engine::Obstacle> makeLayoutObstacles(const ScenarioConfig& c) {
   const double w = c.arena_width_m, h = c.arena_height_m;
@@ -44,7 +85,10 @@ std::vector<engine::Obstacle> makeLayoutObstacles(const ScenarioConfig& c) {
     }
   }
   if (!c.obstacle_file.empty()) {
-    std::vector<engine::Obstacle> more = readObstacleFile(c.obstacle_file, engine::Arena{w, h});
+    const bool mask = c.obstacle_file.rfind(kObstacleMaskPrefix, 0) == 0;
+    std::vector<engine::Obstacle> more =
+        mask ? readObstacleMask(c.obstacle_file.substr(kObstacleMaskPrefix.size()), engine::Arena{w, h})
+             : readObstacleFile(c.obstacle_file, engine::Arena{w, h});
     obstacles.insert(obstacles.end(), more.begin(), more.end());
   }
   return obstacles;
@@ -53,6 +97,9 @@ std::vector<engine::Obstacle> makeLayoutObstacles(const ScenarioConfig& c) {
 std::vector<engine::Obstacle> readObstacleFile(const std::string& path, const engine::Arena& arena) {
   const std::string what = "obstacle file '" + path + "'";
   const std::string text = readRegularFileOrThrow(path, "obstacle file", 16u << 20);
+  if (text.rfind("\x89PNG", 0) == 0)
+    throw InputError(what + ": is a PNG image, not a TOML obstacle list; for an obstacle mask write " +
+                     kObstacleMaskPrefix + path);
   toml::table table;
   try {
     table = toml::parse(text, path);
@@ -115,20 +162,71 @@ std::vector<engine::Obstacle> readObstacleFile(const std::string& path, const en
     }
   }
   if (obstacles.empty()) throw InputError(what + ": no obstacles (expected [[circle]], [[box]] or [[polygon]] tables)");
-  // Each checked alone by the engine's rules (inside the arena, sizes, convexity).
-  for (std::size_t k = 0; k < obstacles.size(); ++k) {
-    engine::WorldDescription alone;
-    alone.arena = arena;
-    alone.obstacles = {obstacles[k]};
-    alone.robots = {engine::RobotBody{}};
-    try {
-      engine::validateDescription(alone);
-    } catch (const InputError& e) {
-      std::string message = e.what();
-      if (const auto at = message.find("obstacles[0]"); at != std::string::npos) message.replace(at, 12, names[k]);
-      throw InputError(what + ": " + message);
+  validateEachObstacle(obstacles, names, what, arena);
+  return obstacles;
+}
+
+std::vector<engine::Obstacle> readObstacleMask(const std::string& path, const engine::Arena& arena) {
+  const std::string what = "obstacle mask '" + kObstacleMaskPrefix + path + "'";
+  if (path.empty()) throw InputError(what + ": no file given (" + kObstacleMaskPrefix + "PATH)");
+  const control::LuminanceImage image = control::readImageLuminance(what, path);
+  const int w = image.width_px, h = image.height_px;
+  const std::string rule = "luminance < " + formatNumber(kMaskDarkLuminance) + " is an obstacle";
+
+  // Dark runs [c0, c1) of each row; a run with the same columns as one of the row above extends its
+  // box downwards, any other run opens a box, and a box whose columns end in this row closes.
+  struct Box {
+    int c0, c1, r0, r1;  // columns [c0, c1), rows [r0, r1]
+  };
+  std::vector<Box> open, next, closed;
+  bool any_light = false;
+  for (int r = 0; r <= h; ++r) {
+    next.clear();
+    std::size_t k = 0;  // open boxes sorted by c0, disjoint: one pass beside the row's runs
+    for (int c = 0; r < h && c < w;) {
+      if (!(image.at(r, c) < kMaskDarkLuminance)) {
+        any_light = true;
+        ++c;
+        continue;
+      }
+      const int c0 = c;
+      while (c < w && image.at(r, c) < kMaskDarkLuminance) ++c;
+      while (k < open.size() && open[k].c0 < c0) closed.push_back(open[k++]);
+      if (k < open.size() && open[k].c0 == c0 && open[k].c1 == c) {
+        next.push_back(open[k++]);
+        next.back().r1 = r;
+      } else {
+        next.push_back(Box{c0, c, r, r});
+      }
     }
+    while (k < open.size()) closed.push_back(open[k++]);
+    std::swap(open, next);
+    if (closed.size() > kMaxMaskBoxes)
+      throw InputError(what + ": the dark pixels (" + rule + ") make more than " + std::to_string(kMaxMaskBoxes) +
+                       " boxes (each one obstacle body); use a smaller image or fewer, simpler shapes");
   }
+  if (!any_light)
+    throw InputError(what + ": every pixel is dark (" + rule + "): the whole arena would be an obstacle, with no free "
+                     "space for the robots");
+  std::sort(closed.begin(), closed.end(),
+            [](const Box& a, const Box& b) { return a.r0 != b.r0 ? a.r0 < b.r0 : a.c0 < b.c0; });
+
+  std::vector<engine::Obstacle> obstacles;
+  std::vector<std::string> names;
+  for (const Box& box : closed) {
+    engine::BoxObstacle shape;
+    double cx, hx, cy, hy;
+    centreAndHalf(pixelEdge(box.c0, w, arena.width_m), pixelEdge(box.c1, w, arena.width_m), cx, hx);
+    // Row r spans y from H - edge(r + 1) to H - edge(r): row 0 at the top.
+    centreAndHalf(arena.height_m - pixelEdge(box.r1 + 1, h, arena.height_m),
+                  arena.height_m - pixelEdge(box.r0, h, arena.height_m), cy, hy);
+    shape.center_m = Vec2(cx, cy);
+    shape.half_extents_m = Vec2(hx, hy);
+    obstacles.push_back(shape);
+    names.push_back("the box of pixel rows " + std::to_string(box.r0) + " to " + std::to_string(box.r1) + ", columns " +
+                    std::to_string(box.c0) + " to " + std::to_string(box.c1 - 1));
+  }
+  validateEachObstacle(obstacles, names, what, arena);
   return obstacles;
 }
 

@@ -220,6 +220,34 @@ TEST(TargetTest, ImageLuminanceIsRec709) {
   EXPECT_NEAR(p.leftCols(4).sum() / p.rightCols(4).sum(), 0.2126 / 0.7152, 1e-6);
 }
 
+// The raster image: and obstacle masks share: pixel (row, column) from the top left, Rec. 709 luma of the
+// 8-bit RGB over 255, times alpha over 255 (transparent is black).
+TEST(TargetTest, ImageLuminanceIsReadRowZeroFirstLumaTimesAlpha) {
+  const int w = 3, h = 2;
+  const unsigned char rgba[h][w][4] = {{{255, 255, 255, 255}, {255, 0, 0, 255}, {0, 255, 0, 255}},
+                                       {{0, 0, 255, 255}, {200, 100, 50, 51}, {255, 255, 255, 0}}};
+  const std::string path = tempDir().file("rgba.png");
+  ASSERT_NE(stbi_write_png(path.c_str(), w, h, 4, &rgba[0][0][0], 4 * w), 0);
+  const LuminanceImage image = readImageLuminance("mask", path);
+  ASSERT_EQ(image.width_px, w);
+  ASSERT_EQ(image.height_px, h);
+  ASSERT_EQ(image.luminance.size(), 6u);
+  for (int r = 0; r < h; ++r)
+    for (int c = 0; c < w; ++c) {
+      const unsigned char* p = rgba[r][c];
+      const double expected = (0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]) / 255.0 * (p[3] / 255.0);
+      EXPECT_NEAR(image.at(r, c), expected, 1e-6) << "row " << r << ", column " << c;
+    }
+  try {
+    readImageLuminance("obstacle mask 'image:x'", tempDir().file("absent.png"));
+    ADD_FAILURE() << "no error for a missing file";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("obstacle mask 'image:x': file '" + tempDir().file("absent.png") + "' not found"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(TargetTest, DownsamplingAveragesPixelAreas) {
   // Alternate black/white columns, two pixels per cell: area averaging gives exactly uniform
   // (point sampling would alias to all black or all white).

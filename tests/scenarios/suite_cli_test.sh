@@ -24,6 +24,10 @@ check obstacles "$out/obstacles" stuck_final
 head -1 "$out/obstacles/metrics.csv" | grep -q ',stuck$' || fail "obstacles: no stuck column"
 "$bin/obstacles" "${short[@]}" --robots 200 --obstacle-layout pillars --out "$out/pillars"
 check pillars "$out/pillars" stuck_final
+# Obstacles from an image mask: the heart's dark surround becomes boxes, the swarm starts in the heart.
+heart="$(cd "$(dirname "$0")/../.." && pwd)/scenarios/targets/heart.png"
+"$bin/transport" "${short[@]}" --robots 200 --obstacle-file "image:$heart" --target "image:$heart" --out "$out/mask"
+check mask "$out/mask" stuck_final
 
 "$bin/crowding" "${short[@]}" --robots 300 --out "$out/crowding" 2> "$out/crowding.err" || fail "crowding exit"
 check crowding-uncapped "$out/crowding/uncapped" l2_error_final_vs_capped_target
@@ -55,6 +59,15 @@ set +e
 set -e
 [[ $rc -eq 2 ]] || fail "relay: bad targets exit $rc"
 grep -q 'first target must start at 0' "$out/bad.err" || fail "relay: message: $(cat "$out/bad.err")"
+bad() {  # bad SUBSTRING EXECUTABLE ARGS...: exit code 2 and the message
+  local text="$1" exe="$2"; shift 2
+  set +e
+  local got; got=$("$bin/$exe" --quiet --out "$out/bad" "$@" 2>&1); local rc=$?
+  set -e
+  [[ $rc -eq 2 && "$got" == *"$text"* ]] || fail "$exe $* -> exit $rc (want 2): $got"
+}
+bad "obstacle mask 'image:$out/absent.png': file '$out/absent.png' not found" transport --obstacle-file "image:$out/absent.png"
+bad "is a PNG image, not a TOML obstacle list; for an obstacle mask write image:$heart" transport --obstacle-file "$heart"
 # engine_demo reads its options like the scenarios (issue 17): named errors with exit 2, --help.
 demo() {  # demo CODE SUBSTRING ARGS...
   local code="$1" text="$2"; shift 2

@@ -39,6 +39,22 @@ void checkTargetSpec(const std::string& spec, const TargetOptions& options);
 GridField makeTargetFromArray(const GridField& raw, const std::string& what, const Grid& grid,
                               const CellMask& obstacle_mask, const TargetOptions& options);
 
+// An image file as image: targets read it, before it is stretched over a grid: any format stb_image
+// reads except PGM/PPM, at most 16384 px on a side and 64 Mpx; per pixel the Rec. 709 luma of the
+// gamma-encoded RGB times alpha (transparent counts as black), in [0, 1], 16-bit images at their full
+// depth. Row-major, row 0 = the top of the image. Also read for obstacle masks (scenario/suite.hpp).
+struct LuminanceImage {
+  int width_px = 0, height_px = 0;
+  std::vector<float> luminance;  // height_px rows of width_px values
+  float at(int row, int column) const {
+    return luminance[static_cast<std::size_t>(row) * static_cast<std::size_t>(width_px) +
+                     static_cast<std::size_t>(column)];
+  }
+};
+// Throws InputError "<what>: file 'PATH' ..." for a missing, empty, oversized, corrupt or unsupported
+// file (any image, even an all-black one, is returned).
+LuminanceImage readImageLuminance(const std::string& what, const std::string& path);
+
 // The names of the built-in shapes, for help texts and error messages.
 std::vector<std::string> builtinTargetNames();
 

@@ -61,7 +61,8 @@ struct ScenarioConfig {
   // Arena
   double arena_width_m = 1.0;
   double arena_height_m = 1.0;
-  std::string obstacle_file;            // TOML list of circles, boxes and polygons, added to the layout's ("" = none)
+  std::string obstacle_file;            // TOML list of circles, boxes and polygons, or image:PATH (a mask),
+                                        // added to the layout's ("" = none)
   std::string obstacle_layout = "none";  // none | gap-wall | pillars (used when the scenario has no own obstacles)
   double gap_width_m = 0.06;           // width of each gap of the gap-wall
 
