@@ -115,7 +115,8 @@ Viewport addChart(Scene& scene, const Viewport& area, const std::vector<PlotSeri
   for (const auto& s : series)
     if (!s.label.empty()) legend_w = std::max(legend_w, textWidth(s.label, font)), ++entries;
   const bool switch_entry = !o.switch_times.empty() && !o.label_switches;
-  if (switch_entry) legend_w = std::max(legend_w, textWidth("target switch", font)), ++entries;
+  const std::string switch_legend = "target " + o.switch_kind;
+  if (switch_entry) legend_w = std::max(legend_w, textWidth(switch_legend, font)), ++entries;
   const bool legend = o.legend && entries > 0;
   const float legend_total = legend ? legend_pad * 2 + swatch + legend_w + font * 0.8f : 0.0f;
 
@@ -163,7 +164,7 @@ Viewport addChart(Scene& scene, const Viewport& area, const std::vector<PlotSeri
   if (o.label_switches)
     for (const double t : o.switch_times)
       if (std::isfinite(t) && px(t) >= X0 && px(t) <= X1)
-        scene.addText(px(t) + font * 0.25f, Y0 + font * 0.8f, font * 0.85f, TextItem::Align::Left, "switch", kSwitch);
+        scene.addText(px(t) + font * 0.25f, Y0 + font * 0.8f, font * 0.85f, TextItem::Align::Left, o.switch_kind, kSwitch);
 
   // Bands, then curves, then markers.
   for (std::size_t k = 0; k < series.size(); ++k) {
@@ -231,7 +232,7 @@ Viewport addChart(Scene& scene, const Viewport& area, const std::vector<PlotSeri
     }
     if (switch_entry) {
       scene.addLine(lx, y, lx + swatch, y, std::max(1.5f, st.line_px * 1.4f), kSwitch, 6 * st.line_px, 4 * st.line_px);
-      scene.addText(lx + swatch + legend_pad, y, font, TextItem::Align::Left, "target switch", kInk);
+      scene.addText(lx + swatch + legend_pad, y, font, TextItem::Align::Left, switch_legend, kInk);
     }
   }
   return plot;

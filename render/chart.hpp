@@ -17,10 +17,11 @@ struct ChartOptions {
   std::string title, x_label = "x", y_label = "y";
   bool log_y = true;
   bool say_log_scale = true;         // " (log scale)" after the y label
-  std::vector<double> switch_times;  // dashed vertical lines, in the legend as "target switch"
+  std::vector<double> switch_times;  // dashed vertical lines, in the legend as "target <switch_kind>"
+  std::string switch_kind = "switch";  // what they are: "switch" (p* jumps) or "knot" (p* moves through a target)
   std::vector<double> marked_times;  // thin dotted vertical lines (the figure's columns)
   bool legend = true;                // entries right of the plot, never over the data
-  bool label_switches = false;       // "switch" written at the top of each switch line (no legend)
+  bool label_switches = false;       // switch_kind written at the top of each switch line (no legend)
   int plot_left = -1, plot_right = -1;  // when >= 0: the plot's x extent (px), to align with panels
   Style style;
 };

@@ -42,6 +42,7 @@ Scene errorPlotScene(const std::vector<double>& t_s, const std::vector<double>& 
   chart.x_label = "time t (s)";
   chart.y_label = o.y_label;
   chart.switch_times = o.switch_times_s;
+  chart.switch_kind = o.switch_kind;
   // 2.2% of the smaller side at 16:9 (12 px at 960 x 540: 8 pt when printed 9 cm wide).
   chart.style = styleForFont(std::max(11.0f, 0.022f * static_cast<float>(std::min(o.width_px, o.height_px * 16 / 9))));
   addChart(scene, {0, 0, o.width_px, o.height_px}, {curve}, chart);
@@ -202,6 +203,7 @@ Scene figureScene(const std::vector<Snapshot>& snapshots, const FigureOptions& o
       chart.x_label = "time t (s)";
       chart.y_label = o.error_label;
       chart.switch_times = o.switch_times_s;
+      chart.switch_kind = o.switch_kind;
       chart.label_switches = true;
       chart.say_log_scale = false;
       for (const auto& s : snapshots) chart.marked_times.push_back(s.time_s);

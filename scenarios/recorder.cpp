@@ -188,6 +188,7 @@ void RunRecorder::finish() {
   render::ErrorPlotOptions error_plot;
   error_plot.title = config_.scenario + ": L2 error \u2016p\u0302 \u2212 p*\u2016";
   error_plot.switch_times_s = simulation_.targetSchedule().switchTimes();
+  error_plot.switch_kind = simulation_.targetSchedule().switchKind();
   attempt([&] { render::writeErrorPlot(dir_ + "/error.png", sample_times_, sample_errors_, error_plot); });
   attempt([&] {
     if (figure_snapshots_.empty()) return;
@@ -204,6 +205,7 @@ void RunRecorder::finish() {
     figure.error_t_s = sample_times_;
     figure.error_values = sample_errors_;
     figure.switch_times_s = error_plot.switch_times_s;
+    figure.switch_kind = error_plot.switch_kind;
     render::writeSnapshotFigure(dir_ + "/figure.png", figure_snapshots_, figure);
   });
   if (first_error) std::rethrow_exception(first_error);

@@ -1,5 +1,6 @@
-// The target schedules: p_star(t) as a relay of targets with switch times, as a blob circling the
-// arena, or fixed. The first whose parameters are set applies (relay, moving-blob, static).
+// The target schedules: p_star(t) as a relay of targets with switch times (jumping, or interpolated
+// between them), as a blob circling the arena, or fixed. The first whose parameters are set applies
+// (relay, moving-blob, static).
 #include <swarm/control/packing.hpp>
 #include <swarm/control/target.hpp>
 #include <swarm/scenario/builtin_parts.hpp>
@@ -7,6 +8,7 @@
 #include <swarm/scenario/registry.hpp>
 #include <swarm/scenario/simulation.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <numbers>
@@ -36,10 +38,15 @@ class StaticTarget final : public TargetSchedule {
   GridField target_;
 };
 
-// target relay: every target precomputed, switched when time reaches its start.
+// target relay: every target precomputed. Switched when time reaches its start; or, interpolated,
+// blended into the preallocated p_star every period between the targets on either side of the time
+// (a convex combination of densities of mass 1, floored and capped alike, is one too).
 class RelayTarget final : public TargetSchedule {
  public:
-  explicit RelayTarget(const PartBuildContext& context) : grid_(context.model.grid), mask_(context.model.obstacle_mask) {
+  explicit RelayTarget(const PartBuildContext& context)
+      : grid_(context.model.grid),
+        mask_(context.model.obstacle_mask),
+        interpolate_(context.config.params<RelayParams>().interpolate) {
     for (const auto& entry : parseTargetSequence(context.config.params<RelayParams>().targets)) {
       sequence_.push_back(
           control::makeTargetDensity(entry.spec, grid_, mask_, targetOptions(context.config, &context.warnings)));
@@ -59,14 +66,26 @@ class RelayTarget final : public TargetSchedule {
       ++index_;
       switched = true;
     }
-    if (switched) p_star = sequence_[static_cast<std::size_t>(index_)];  // same size: no allocation
+    const auto k = static_cast<std::size_t>(index_);
+    if (!interpolate_ || k + 1 == sequence_.size()) {  // a jump, or the last target held
+      if (switched) p_star = sequence_[k];  // same size: no allocation
+      return;
+    }
+    const double s = std::clamp((time_s - switch_times_s_[k]) / (switch_times_s_[k + 1] - switch_times_s_[k]), 0.0, 1.0);
+    if (s == 0.0)
+      p_star = sequence_[k];  // exactly the target at its knot
+    else
+      p_star = (1.0 - s) * sequence_[k] + s * sequence_[k + 1];  // element-wise into p_star: no temporary
   }
   std::vector<double> switchTimes() const override { return {switch_times_s_.begin() + 1, switch_times_s_.end()}; }
+  std::string switchKind() const override { return interpolate_ ? "knot" : "switch"; }
+  // The target last reached or switched to (interpolated: the start of the current segment).
   void writeSummary(JsonObject& summary, const RunHistory&) const override { summary.add("target_index_final", index_); }
 
  private:
   control::Grid grid_;
   control::CellMask mask_;
+  bool interpolate_ = false;
   std::vector<GridField> sequence_;
   std::vector<double> switch_times_s_;
   GridField initial_;
@@ -121,7 +140,7 @@ class MovingBlobTarget final : public TargetSchedule {
 void registerTargetSchedules(PartRegistry& registry) {
   TargetScheduleRegistration relay;
   relay.name = "relay";
-  relay.description = "a sequence of targets with switch times (applies when targets is set)";
+  relay.description = "a sequence of targets with switch times, jumping or interpolated (applies when targets is set)";
   relay.params<RelayParams>().add([] {
     ParameterSpec spec = textParameter("targets", "relay: target sequence SPEC@T,SPEC@T,... (T in s, first 0); "
                                        "empty = the fixed `target`", partField(&RelayParams::targets),
@@ -134,11 +153,24 @@ void registerTargetSchedules(PartRegistry& registry) {
     };
     return spec;
   }());
+  relay.params<RelayParams>().flag("targets-interpolate",
+                                   "move the target continuously: p* = (1 - s) p_k + s p_k+1 between the targets "
+                                   "of `targets` at T_k and T_k+1 (s from 0 to 1), the last one held; false: jumps",
+                                   &RelayParams::interpolate);
   relay.applies = [](const ScenarioConfig& c) { return !c.params<RelayParams>().targets.empty(); };
   relay.validate = [](const ScenarioConfig& c, std::vector<std::string>& warnings) {
-    const std::string& targets = c.params<RelayParams>().targets;
-    if (targets.empty()) return;
+    const RelayParams& relay_params = c.params<RelayParams>();
+    const std::string& targets = relay_params.targets;
+    if (targets.empty()) {
+      if (relay_params.interpolate)
+        throw InputError("targets-interpolate = true needs a target sequence to interpolate: set targets to "
+                         "SPEC@T,SPEC@T,... with at least 2 targets (targets is empty)");
+      return;
+    }
     const auto sequence = parseTargetSequence(targets);
+    if (relay_params.interpolate && sequence.size() < 2)
+      throw InputError("targets-interpolate = true with targets = '" + targets +
+                       "': one target, nothing to interpolate between; give at least 2 (SPEC@T,SPEC@T,...)");
     for (const auto& entry : sequence) {
       control::TargetOptions options = targetOptions(c);
       options.parameter = "targets entry";
@@ -147,8 +179,10 @@ void registerTargetSchedules(PartRegistry& registry) {
     if (c.params<MovingBlobParams>().period_s > 0.0)
       throw InputError("targets and moving-blob-period are both set: choose a target sequence or a moving blob");
     if (sequence.back().time_s >= c.duration_s)
-      warnings.push_back("targets: the switch at " + formatDouble(sequence.back().time_s) +
-                         " s is not before the end of the run (duration = " + formatDouble(c.duration_s) + " s)");
+      warnings.push_back("targets: the " + std::string(relay_params.interpolate ? "last target's time " : "switch at ") +
+                         formatDouble(sequence.back().time_s) + " s is not before the end of the run (duration = " +
+                         formatDouble(c.duration_s) + " s)" +
+                         (relay_params.interpolate ? ": the interpolated target never reaches it" : ""));
   };
   relay.build = [](const PartBuildContext& context) { return std::make_unique<RelayTarget>(context); };
   registry.add(std::move(relay));

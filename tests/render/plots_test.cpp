@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <string>
 #include <vector>
 
 #include "demo_snapshot.hpp"
@@ -111,6 +112,38 @@ TEST(ErrorPlot, AxesPlaceValuesWhereTheyBelong) {
     EXPECT_TRUE(dark(img, x, y) || dark(img, x - 1, y)) << "no tick for t = " << tick << " s at x = " << x;
     EXPECT_FALSE(dark(img, x + 6, y)) << "tick for t = " << tick << " s is wider or elsewhere";
   }
+}
+
+// The dashed lines are named by what they are: a relay's switches, or an interpolated sequence's knots,
+// in the error plot's legend and on the figure's error row.
+TEST(ErrorPlot, NamesTheMarkedTimesByTheirKind) {
+  const auto t = times(101, 0.1);
+  const auto texts = [](const Scene& scene) {
+    std::vector<std::string> all;
+    for (const auto& item : scene.texts) all.push_back(item.text);
+    return all;
+  };
+  const auto has = [](const std::vector<std::string>& all, const std::string& text) {
+    return std::find(all.begin(), all.end(), text) != all.end();
+  };
+  ErrorPlotOptions o;
+  o.switch_times_s = {3.0, 6.0};
+  const auto switches = texts(errorPlotScene(t, decay(t), o));
+  EXPECT_TRUE(has(switches, "target switch"));
+  EXPECT_FALSE(has(switches, "target knot"));
+  o.switch_kind = "knot";
+  const auto knots = texts(errorPlotScene(t, decay(t), o));
+  EXPECT_TRUE(has(knots, "target knot"));
+  EXPECT_FALSE(has(knots, "target switch"));
+  FigureOptions f;
+  f.rows = {FigureRow::Error};
+  f.error_t_s = t;
+  f.error_values = decay(t);
+  f.switch_times_s = {3.0, 6.0};
+  f.switch_kind = "knot";
+  const auto figure = texts(figureScene({testing::makeDemoSnapshot(16, 2.0, false, 16)}, f));
+  EXPECT_EQ(std::count(figure.begin(), figure.end(), std::string("knot")), 2);
+  EXPECT_FALSE(has(figure, "switch"));
 }
 
 TEST(ErrorPlot, RejectsMismatchedSeries) {

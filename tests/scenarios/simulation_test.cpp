@@ -403,6 +403,11 @@ TEST(SimulationAllocations, AControlPeriodAllocatesNothingWithEveryBuiltInPart) 
          setParameter(c, "fail-mode", "vanish", "test");
          setParameter(c, "targets", "two-blobs@0,ring@0.2", "test");
        }},
+      {"relay interpolated, capped", [](ScenarioConfig& c) {
+         setParameter(c, "targets", "two-blobs@0,ring@0.3,corner@2", "test");
+         setParameter(c, "targets-interpolate", "true", "test");
+         c.feasible_target = true;
+       }},
       {"moving blob, capped", [](ScenarioConfig& c) {
          setParameter(c, "moving-blob-period", "2", "test");
          c.feasible_target = true;

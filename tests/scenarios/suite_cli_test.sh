@@ -43,6 +43,9 @@ check mixed "$out/mixed" robots_b
 check failures "$out/failures" failure recovery_time_s l2_error_peak_after
 "$bin/relay" "${short[@]}" --robots 200 --targets 'two-blobs@0,ring@0.2' --out "$out/relay"
 check relay "$out/relay" target_index_final
+"$bin/relay" "${short[@]}" --robots 200 --targets 'two-blobs@0,ring@0.2' --targets-interpolate --out "$out/smooth"
+check relay-interpolated "$out/smooth" target_index_final
+grep -Eq '"targets-interpolate": *true' "$out/smooth/summary.json" || fail "relay: targets-interpolate not in the summary"
 "$bin/relay" "${short[@]}" --robots 200 --targets '' --moving-blob-period 2 --out "$out/blob"
 check blob "$out/blob"
 "$bin/spell" "${short[@]}" --robots 500 --out "$out/spell"
@@ -66,6 +69,8 @@ bad() {  # bad SUBSTRING EXECUTABLE ARGS...: exit code 2 and the message
   set -e
   [[ $rc -eq 2 && "$got" == *"$text"* ]] || fail "$exe $* -> exit $rc (want 2): $got"
 }
+bad "targets-interpolate = true needs a target sequence" transport --targets-interpolate
+bad "targets = 'ring@0': one target, nothing to interpolate between" relay --targets 'ring@0' --targets-interpolate
 bad "obstacle mask 'image:$out/absent.png': file '$out/absent.png' not found" transport --obstacle-file "image:$out/absent.png"
 bad "is a PNG image, not a TOML obstacle list; for an obstacle mask write image:$heart" transport --obstacle-file "$heart"
 # engine_demo reads its options like the scenarios (issue 17): named errors with exit 2, --help.

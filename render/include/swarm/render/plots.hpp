@@ -17,6 +17,7 @@ struct ErrorPlotOptions {
   std::string title;
   std::string y_label = "L2 error \u2016p\u0302 \u2212 p*\u2016 (1/m)";
   std::vector<double> switch_times_s;  // target switches, drawn as dashed vertical lines
+  std::string switch_kind = "switch";  // in the legend as "target <kind>" ("knot" for an interpolated sequence)
   int width_px = 960, height_px = 540;
 };
 
@@ -57,6 +58,7 @@ struct FigureOptions {
   // The error row: the run's error curve with the columns' times marked and the switches dashed.
   std::vector<double> error_t_s, error_values;
   std::vector<double> switch_times_s;
+  std::string switch_kind = "switch";  // written at each switch line ("knot" for an interpolated sequence)
   std::string error_label = "\u2016p\u0302 \u2212 p*\u2016 (1/m)";
 };
 

@@ -67,6 +67,9 @@ struct FeedbackLawParams {
 // target relay (parts/target_schedules.cpp): a sequence of targets with switch times.
 struct RelayParams {
   std::string targets;  // "SPEC@T0,SPEC@T1,..." (T0 = 0, ascending); empty = the fixed `target`
+  // false: p* jumps to target k at T_k. true: p*(t) = (1 - s) p_k + s p_{k+1} with
+  // s = (t - T_k) / (T_{k+1} - T_k) on [T_k, T_{k+1}], the last target held from its time on.
+  bool interpolate = false;
 };
 
 // target moving-blob (parts/target_schedules.cpp): a Gaussian circling the arena centre.

@@ -176,8 +176,12 @@ class TargetSchedule : public PartOutputs {
   virtual void capAt(double cap_per_m2) = 0;
   // Writes p_star(t) (ny x nx, preallocated) once per period; may leave it unchanged.
   virtual void update(double time_s, GridField& p_star) = 0;
-  // Times at which the target jumps (relay switches), for plots.
+  // Times at which the target jumps (relay switches), or changes course (the knots of an
+  // interpolated sequence), for plots.
   virtual std::vector<double> switchTimes() const { return {}; }
+  // What those times are, in the plots' legend ("target <kind>"): "switch", or "knot" where the
+  // target moves continuously through them.
+  virtual std::string switchKind() const { return "switch"; }
 };
 
 // --- behaviours: per-period hooks, as ARGoS loop functions -----------------------------------
