@@ -30,12 +30,16 @@ double wrapAngle(double angle_rad) {
 
 bool wheelSpeedsFor(const DiffDriveTracking& t, double vx, double vy, double heading_rad, signed char& reversing,
                     double* wheels) {
+  return wheelSpeedsFor(t, vx, vy, std::cos(heading_rad), std::sin(heading_rad), reversing, wheels);
+}
+
+bool wheelSpeedsFor(const DiffDriveTracking& t, double vx, double vy, double c, double s, signed char& reversing,
+                    double* wheels) {
   const double speed = std::sqrt(vx * vx + vy * vy);  // not hypot: speeds never overflow, and it is per robot and substep
   if (!(speed >= t.deadband_m_per_s) || speed == 0.0) {  // no direction worth turning for
     wheels[0] = wheels[1] = 0.0;
     return false;
   }
-  const double c = std::cos(heading_rad), s = std::sin(heading_rad);
   double forward = 0.0, turn = 0.0;  // m/s along the heading, rad/s counter-clockwise
   switch (t.law) {
     case DiffDriveLaw::Offset: {
@@ -52,10 +56,9 @@ bool wheelSpeedsFor(const DiffDriveTracking& t, double vx, double vy, double hea
       break;
     }
     case DiffDriveLaw::TurnThenDrive: {
-      const double direction = std::atan2(vy, vx);
-      double error = wrapAngle(direction - heading_rad);
+      double error = std::atan2(c * vy - s * vx, c * vx + s * vy);  // target direction - heading, (-pi, pi]
       if (t.allow_reverse) {
-        const double back_error = wrapAngle(direction - heading_rad - kPi);
+        const double back_error = wrapAngle(error - kPi);
         if (reversing == 0 && std::abs(error) > kReverseSwitchRad) reversing = 1;
         else if (reversing != 0 && std::abs(back_error) > kReverseSwitchRad) reversing = 0;
         if (reversing != 0) error = back_error;
@@ -67,7 +70,7 @@ bool wheelSpeedsFor(const DiffDriveTracking& t, double vx, double vy, double hea
       break;
     }
     case DiffDriveLaw::Kilobot: {
-      const double error = wrapAngle(std::atan2(vy, vx) - heading_rad);
+      const double error = std::atan2(c * vy - s * vx, c * vx + s * vy);
       if (std::abs(error) > t.kilobot_tolerance_rad) {
         turn = (error >= 0.0 ? 1.0 : -1.0) * t.kilobot_turn_rate_rad_per_s;  // in place
       } else {
@@ -90,11 +93,11 @@ bool wheelSpeedsFor(const DiffDriveTracking& t, double vx, double vy, double hea
   return limited;
 }
 
-int computeWheelSpeeds(const DiffDriveTracking& tracking, const PointArray& v_ref, const ScalarArray& headings,
+int computeWheelSpeeds(const DiffDriveTracking& tracking, const PointArray& v_ref, const PointArray& headings,
                        const std::vector<char>* skip, DiffDriveTrackerState& state, PointArray& wheels_out) {
   const Eigen::Index n = v_ref.rows();
-  if (headings.size() != n || wheels_out.rows() != n || (skip != nullptr && static_cast<Eigen::Index>(skip->size()) != n))
-    throw ContractError("computeWheelSpeeds: " + std::to_string(n) + " targets, " + std::to_string(headings.size()) +
+  if (headings.rows() != n || wheels_out.rows() != n || (skip != nullptr && static_cast<Eigen::Index>(skip->size()) != n))
+    throw ContractError("computeWheelSpeeds: " + std::to_string(n) + " targets, " + std::to_string(headings.rows()) +
                         " headings, " + std::to_string(wheels_out.rows()) + " outputs");
   if (static_cast<Eigen::Index>(state.reversing.size()) != n) state.reset(static_cast<int>(n));
   int limited = 0;
@@ -103,7 +106,7 @@ int computeWheelSpeeds(const DiffDriveTracking& tracking, const PointArray& v_re
       wheels_out.row(i).setZero();
       continue;
     }
-    limited += wheelSpeedsFor(tracking, v_ref(i, 0), v_ref(i, 1), headings(i),
+    limited += wheelSpeedsFor(tracking, v_ref(i, 0), v_ref(i, 1), headings(i, 0), headings(i, 1),
                               state.reversing[static_cast<std::size_t>(i)], wheels_out.row(i).data())
                    ? 1
                    : 0;

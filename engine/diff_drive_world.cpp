@@ -133,7 +133,9 @@ struct DiffDriveWorld::Impl {
   std::vector<b2Rot> heading_before_step;  // per robot, for the sideways friction after the step
   Rng rng;
   PointArray positions_m, velocities_m_per_s, forces_N;
+  PointArray heading_directions;  // (cos, sin), from Box2D's rotation: every substep, no trigonometry
   ScalarArray headings_rad, angular_velocities_rad_per_s;
+  bool headings_stale = false;  // the angles are wrapped only when asked for
   int sliding = 0;
   ContactStats contacts;
   bool contacts_stale = false;
@@ -149,10 +151,13 @@ void DiffDriveWorld::Impl::copyOut() {
     positions_m(i, 1) = centre_m.y() + p.y * inv_scale;
     velocities_m_per_s(i, 0) = v.x * inv_scale;
     velocities_m_per_s(i, 1) = v.y * inv_scale;
-    headings_rad(i) = std::remainder(static_cast<double>(robots[i]->GetAngle()), 2.0 * std::numbers::pi);
+    const b2Rot& q = robots[i]->GetTransform().q;
+    heading_directions(i, 0) = q.c;
+    heading_directions(i, 1) = q.s;
     angular_velocities_rad_per_s(i) = robots[i]->GetAngularVelocity();
   }
   contacts_stale = true;
+  headings_stale = true;
 }
 
 DiffDriveWorld::DiffDriveWorld(const WorldDescription& description, const WheelModel& wheels,
@@ -192,6 +197,7 @@ DiffDriveWorld::DiffDriveWorld(const WorldDescription& description, const WheelM
   w.velocities_m_per_s.setZero(n, 2);
   w.forces_N.setZero(n, 2);
   w.headings_rad.setZero(n);
+  w.heading_directions.setZero(n, 2);
   w.angular_velocities_rad_per_s.setZero(n);
   w.copyOut();
 }
@@ -278,7 +284,16 @@ void DiffDriveWorld::step(const PointArray& wheel_speeds, int substeps) {
 
 const PointArray& DiffDriveWorld::positions() const { return impl_->positions_m; }
 const PointArray& DiffDriveWorld::velocities() const { return impl_->velocities_m_per_s; }
-const ScalarArray& DiffDriveWorld::headings() const { return impl_->headings_rad; }
+const ScalarArray& DiffDriveWorld::headings() const {
+  if (impl_->headings_stale) {
+    for (std::size_t i = 0; i < impl_->robots.size(); ++i)
+      impl_->headings_rad(static_cast<Eigen::Index>(i)) =
+          std::remainder(static_cast<double>(impl_->robots[i]->GetAngle()), 2.0 * std::numbers::pi);
+    impl_->headings_stale = false;
+  }
+  return impl_->headings_rad;
+}
+const PointArray& DiffDriveWorld::headingDirections() const { return impl_->heading_directions; }
 const ScalarArray& DiffDriveWorld::angularVelocities() const { return impl_->angular_velocities_rad_per_s; }
 const PointArray& DiffDriveWorld::wheelForces() const { return impl_->forces_N; }
 int DiffDriveWorld::slidingCount() const { return impl_->sliding; }

@@ -248,12 +248,12 @@ void writePlots(const std::vector<SettingStats>& all, const std::string& out, co
   }
   swarm::render::LinePlotOptions options;
   options.x_label = "communication radius (m)";
-  options.title = o.scenario + ": plateau L2 error against the communication radius (mean +- std of " +
+  options.title = o.scenario + ": plateau L2 error against the communication radius (mean \u00b1 std of " +
                   std::to_string(o.seeds) + " seeds)";
-  options.y_label = "plateau L2 error ||p_hat - p*||";
+  options.y_label = "plateau L2 error \u2016p\u0302 \u2212 p*\u2016 (1/m)";
   swarm::render::writeLinePlot(out + "/plateau.png", p, options);
   options.title = o.scenario + ": disagreement of the robots' estimates with the central KDE";
-  options.y_label = "mean disagreement (1/m^2)";
+  options.y_label = "mean disagreement (1/m\u00b2)";
   swarm::render::writeLinePlot(out + "/disagreement.png", d, options);
 }
 

@@ -86,7 +86,7 @@ class DiffDrivePlant final : public Plant {
   void step(const PointArray& targets, double /*dt_s*/, SwarmState& state, StageTimer& timer) override {
     int limited = 0;
     for (int sub = 0; sub < substeps_; ++sub) {
-      limited += control::computeWheelSpeeds(tracking_, targets, world_->headings(), &frozen_, tracker_, wheels_);
+      limited += control::computeWheelSpeeds(tracking_, targets, world_->headingDirections(), &frozen_, tracker_, wheels_);
       timer.finished(Stage::Tracker);
       world_->step(wheels_, 1);
       timer.elapsed(Stage::Physics);

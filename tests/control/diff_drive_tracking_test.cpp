@@ -109,6 +109,24 @@ TEST(DiffDriveTracking, ReversingHasHysteresis) {
   EXPECT_EQ(reversing, 1) << "85 degrees (95 off the back): stays backward";
 }
 
+// The laws take the heading as a unit vector; the error they steer by must be the wrapped angle
+// between the target and the heading, for headings of any winding (the physics' angles are not wrapped).
+TEST(DiffDriveTracking, HeadingErrorFromTheUnitVectorIsTheWrappedAngle) {
+  DiffDriveTracking t;
+  t.law = DiffDriveLaw::TurnThenDrive;
+  t.max_wheel_speed_m_per_s = 1e9;  // no scaling: the turn rate is gain * error
+  for (const double heading : {0.0, 1.0, -2.5, 3.1, 7.0, -9.5, 40.0})
+    for (const double direction : {0.3, -1.2, 2.9, -3.0}) {
+      const double vx = 0.1 * std::cos(direction), vy = 0.1 * std::sin(direction);
+      const double expected_error = std::remainder(direction - heading, 2.0 * kPi);
+      signed char reversing = 0;
+      double w[2];
+      wheelSpeedsFor(t, vx, vy, std::cos(heading), std::sin(heading), reversing, w);
+      EXPECT_NEAR((w[1] - w[0]) / t.track_m, t.heading_gain_per_s * expected_error, 1e-9)
+          << "heading " << heading << ", target direction " << direction;
+    }
+}
+
 TEST(DiffDriveTracking, KilobotTurnsInPlaceThenDrivesAtItsFixedSpeed) {
   DiffDriveTracking t;
   t.law = DiffDriveLaw::Kilobot;
@@ -137,8 +155,8 @@ TEST(DiffDriveTracking, BulkMatchesOneRobotAndSkipsFrozen) {
   t.law = DiffDriveLaw::TurnThenDrive;
   PointArray v(3, 2), wheels(3, 2);
   v << 0.1, 0.0, 0.0, 0.2, 0.9, 0.1;
-  ScalarArray headings(3);
-  headings << 0.0, 0.3, 0.0;
+  PointArray headings(3, 2);  // unit vectors of 0, 0.3 and 0 rad
+  headings << 1.0, 0.0, std::cos(0.3), std::sin(0.3), 1.0, 0.0;
   std::vector<char> skip{0, 1, 0};
   DiffDriveTrackerState state;
   const int limited = computeWheelSpeeds(t, v, headings, &skip, state, wheels);

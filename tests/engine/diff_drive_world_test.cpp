@@ -81,7 +81,7 @@ TEST(DiffDriveWheels, ConvergesToACommandedVelocityWithinTheDocumentedTime) {
     target << 0.1, 0.0;
     double converged_s = -1.0;
     for (int k = 1; k <= 400; ++k) {
-      control::computeWheelSpeeds(tracking, target, world.headings(), nullptr, state, wheels);
+      control::computeWheelSpeeds(tracking, target, world.headingDirections(), nullptr, state, wheels);
       world.step(wheels, 1);
       const double error = (world.velocities().row(0) - target.row(0)).norm() / 0.1;
       if (error > 0.05) converged_s = -1.0;
@@ -214,7 +214,7 @@ std::uint64_t runSeeded(std::uint64_t seed) {
   PointArray v_ref(200, 2), wheels(200, 2);
   for (int k = 0; k < 1000; ++k) {
     testing::velocitiesToward(world.positions(), {0.5, 0.5}, 0.2, 0.05, v_ref);
-    control::computeWheelSpeeds(tracking, v_ref, world.headings(), nullptr, state, wheels);
+    control::computeWheelSpeeds(tracking, v_ref, world.headingDirections(), nullptr, state, wheels);
     world.step(wheels, 1);
   }
   return hashArray(world.positions()) ^ hashArray(world.headings());
@@ -224,7 +224,7 @@ TEST(DiffDriveDeterminism, SameSeedSameStateBitForBit) {
   const std::uint64_t a = runSeeded(42);
   EXPECT_EQ(a, runSeeded(42));
   EXPECT_NE(a, runSeeded(43));
-  EXPECT_EQ(a, 0x8b52ce131f9e646dull) << std::hex << "hash 0x" << a;  // pinned: Debian's Box2D 2.4.1, x86-64
+  EXPECT_EQ(a, 0x68f077b384c4ec66ull) << std::hex << "hash 0x" << a;  // pinned: Debian's Box2D 2.4.1, x86-64
 }
 
 TEST(DiffDriveWorldInput, RejectsWheelsOutsideTheRobotAndAnOvershootingServo) {

@@ -57,7 +57,7 @@ TEST(Determinism, IdealFinalPositionsArePinned) {
 TEST(Determinism, DiffDriveFinalPositionsArePinned) {
   const std::uint64_t hash = finalPositionsHash("diff-drive");
   EXPECT_EQ(hash, finalPositionsHash("diff-drive")) << "two identical runs differ";
-  EXPECT_EQ(hash, 5587370393705551998ull) << "diff-drive hash is " << hash;
+  EXPECT_EQ(hash, 10115488602037736289ull) << "diff-drive hash is " << hash;
 }
 
 TEST(Determinism, DoubleIntegratorFinalPositionsArePinned) {

@@ -41,14 +41,19 @@ struct DiffDriveTrackerState {
 // Angle wrapped into (-pi, pi].
 double wrapAngle(double angle_rad);
 
-// One robot: writes (left, right) wheel speeds into wheels_m_per_s; reversing is its state.
+// One robot: writes (left, right) wheel speeds into wheels_m_per_s; reversing is its state. The
+// heading is given as its unit vector (cos, sin), as the physics keeps it: the laws need no angle.
 // Returns true when the wheel speed limit bound.
+bool wheelSpeedsFor(const DiffDriveTracking& tracking, double vx_m_per_s, double vy_m_per_s, double heading_cos,
+                    double heading_sin, signed char& reversing, double* wheels_m_per_s);
+// The same with the heading as an angle (rad).
 bool wheelSpeedsFor(const DiffDriveTracking& tracking, double vx_m_per_s, double vy_m_per_s, double heading_rad,
                     signed char& reversing, double* wheels_m_per_s);
 
-// Every robot (v_ref N x 2, headings N, wheels_out N x 2). skip (may be null) marks robots whose
-// wheels are set to 0 (frozen). Returns how many robots the wheel speed limit bound. Allocates nothing.
-int computeWheelSpeeds(const DiffDriveTracking& tracking, const PointArray& v_ref_m_per_s, const ScalarArray& headings_rad,
+// Every robot (v_ref N x 2, heading unit vectors N x 2, wheels_out N x 2). skip (may be null) marks
+// robots whose wheels are set to 0 (frozen). Returns how many robots the wheel speed limit bound.
+// Allocates nothing.
+int computeWheelSpeeds(const DiffDriveTracking& tracking, const PointArray& v_ref_m_per_s, const PointArray& heading_directions,
                        const std::vector<char>* skip, DiffDriveTrackerState& state, PointArray& wheels_out_m_per_s);
 
 // Mean |heading - direction of the target| over the robots whose target is faster than the deadband

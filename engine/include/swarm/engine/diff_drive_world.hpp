@@ -59,6 +59,7 @@ class DiffDriveWorld {
   const PointArray& positions() const;          // m
   const PointArray& velocities() const;         // m/s
   const ScalarArray& headings() const;          // rad, in (-pi, pi]
+  const PointArray& headingDirections() const;  // N x 2: (cos, sin) of the headings
   const ScalarArray& angularVelocities() const; // rad/s
   const PointArray& wheelForces() const;        // N x 2: the two wheels' drive force summed, world frame, N
   // Robots whose lateral friction saturated (they slid sideways) in the last substep.
