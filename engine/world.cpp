@@ -183,6 +183,10 @@ int box2dStepsForNoise(const ActuatorNoise& noise, double box2d_units_per_m, dou
   return std::max(1, static_cast<int>(std::ceil(travel / (World::kNoiseShareOfMaxTranslation * b2_maxTranslation))));
 }
 
+int box2dStepsForNoise(const WorldDescription& description, double substep_s) {
+  return box2dStepsForNoise(description.noise, detail::internalScale(description), substep_s);
+}
+
 double World::noiseSpeedBound() const { return engine::noiseSpeedBound(impl_->description.noise); }
 
 int World::box2dStepsPerSubstep(double substep_s) const {

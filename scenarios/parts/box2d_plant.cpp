@@ -164,9 +164,18 @@ std::unique_ptr<Plant> buildBox2dPlant(const PlantBuildContext& context) {
   control::validateGains(control::PdGains{p.kp_per_s, p.kd}, context.config.substepSeconds());
   Box2dSetup setup = placeRobots(context);
   const std::uint64_t noise_seed = context.streamSeed(kActuatorNoiseStream);
-  const int regions = p.physics_regions == kAutoRegions
-                          ? engine::PartitionedWorld::autoRegions(setup.description, defaultThreadCount())
-                          : p.physics_regions;
+  int regions = p.physics_regions;
+  if (regions == kAutoRegions) {
+    regions = engine::PartitionedWorld::autoRegions(setup.description, defaultThreadCount());
+    const int steps = engine::box2dStepsForNoise(setup.description, context.config.substepSeconds());
+    if (regions > 1 && steps > 1) {  // strips take one Box2D step a substep: one world rather than an error
+      context.warnings.push_back("physics-regions auto: 1 world, not " + std::to_string(regions) +
+                                 " strips: the actuator noise needs " + std::to_string(steps) +
+                                 " Box2D steps a substep, which strips do not take (substeps = " +
+                                 std::to_string(context.config.substeps * steps) + " would allow them)");
+      regions = 1;
+    }
+  }
   if (regions == 1)  // today's plant, bit for bit: one World, one noise stream in robot order
     return std::make_unique<Box2dPlant<engine::World>>(
         context, std::make_unique<engine::World>(setup.description, setup.start, noise_seed));

@@ -77,6 +77,8 @@ class World {
 // substep needs so that it stays within kNoiseShareOfMaxTranslation of the per-step clamp.
 double noiseSpeedBound(const ActuatorNoise& noise);
 int box2dStepsForNoise(const ActuatorNoise& noise, double box2d_units_per_m, double substep_s);
+// The same for a description, at the internal scale World and PartitionedWorld would use.
+int box2dStepsForNoise(const WorldDescription& description, double substep_s);
 
 // The paper's own model, for the `ideal` physics mode: point robots,
 // X += v dt + sqrt(2 sigma dt) N(0, I), reflecting walls. Obstacles are ignored.
