@@ -12,6 +12,8 @@
 #include <cstdint>
 #include <string>
 
+#include "../../common/thread_count_guard.hpp"
+
 namespace swarm::scenario {
 namespace {
 
@@ -41,6 +43,32 @@ TEST(Box2dPlantRegions, ParameterTakesAutoOrAnInteger) {
   }
   setParameter(c, "physics-ghosts", "kinematic", "test");
   EXPECT_EQ(c.params<Box2dPlantParams>().ghosts, engine::GhostMode::Kinematic);
+}
+
+// auto picks strips by core and robot count, but strips take one Box2D step a substep: where the
+// noise needs more (the large preset's old 10 ms substeps), auto runs one world and says why,
+// instead of the error an explicit physics-regions = 2 gets.
+TEST(Box2dPlantRegions, AutoFallsBackToOneWorldWhereTheNoiseNeedsMoreStepsThanStripsTake) {
+  test::ThreadCountGuard guard;
+  guard.set(2);
+  for (const int substeps : {2, 4}) {
+    ScenarioConfig c;
+    c.quiet = true;
+    setParameter(c, "robots", "4000", "test");  // two strips of 2,000 at most
+    setParameter(c, "arena-width", "2", "test");
+    setParameter(c, "arena-height", "2", "test");
+    setParameter(c, "substeps", std::to_string(substeps), "test");
+    setParameter(c, "physics-regions", "auto", "test");
+    const Simulation simulation(c);
+    std::string warnings;
+    for (const std::string& w : simulation.warnings()) warnings += w + "\n";
+    const bool split = substeps == 2;  // 10 ms substeps: the paper's noise on 5 mm robots needs 2 steps
+    EXPECT_EQ(warnings.find("physics-regions auto: 1 world, not 2 strips") != std::string::npos, split) << warnings;
+    if (split) {
+      setParameter(c, "physics-regions", "2", "test");
+      EXPECT_THROW({ const Simulation explicit_two(c); }, InputError);
+    }
+  }
 }
 
 ScenarioConfig pinnedRun(int regions) {
