@@ -19,8 +19,8 @@ constexpr int kMaxChunks = 32;
 
 SlicedWasserstein::SlicedWasserstein(const Grid& grid, int max_points, SlicedWassersteinOptions options)
     : grid_(grid), options_(options), max_points_(max_points) {
-  if (options.directions < 2 || options.directions > 180)
-    throw ContractError("SlicedWasserstein: directions = " + std::to_string(options.directions) + ", need 2..180");
+  if (options.directions < 2 || options.directions > kMaxDirections)
+    throw ContractError("SlicedWasserstein: directions = " + std::to_string(options.directions) + ", need 2.." + std::to_string(kMaxDirections));
   if (options.bins_per_cell < 1 || options.bins_per_cell > 64)
     throw ContractError("SlicedWasserstein: bins_per_cell = " + std::to_string(options.bins_per_cell) +
                         ", need 1..64");
@@ -55,6 +55,40 @@ SlicedWasserstein::SlicedWasserstein(const Grid& grid, int max_points, SlicedWas
 
 double SlicedWasserstein::directionAngle(int k) const {
   return (k + 0.5) * std::numbers::pi / options_.directions;
+}
+
+// Blocks of points: the bins of a block direction by direction (a loop over contiguous coordinates
+// that vectorises), then counted point by point (16 different counters between two increments of one
+// direction's, which keeps the increments from waiting on each other). Cloned for AVX2 without FMA:
+// the same bins as the SSE2 build.
+__attribute__((target_clones("avx2", "default")))
+void SlicedWasserstein::countProjections(const double* points, Eigen::Index n, int* counts) const {
+  constexpr int kBlock = 32;
+  const int k_count = options_.directions;
+  const double inv_bin = 1.0 / bin_m_, w = grid_.width_m, h = grid_.height_m;
+  const double* const cos = cos_.data();
+  const double* const sin = sin_.data();
+  const double* const origin = origin_m_.data();
+  const int* const offset = offset_.data();
+  const int* const bins = bins_.data();
+  double x[kBlock], y[kBlock];
+  int index[kMaxDirections * kBlock];
+  for (Eigen::Index b = 0; b < n; b += kBlock) {
+    const int m = static_cast<int>(std::min<Eigen::Index>(kBlock, n - b));
+    for (int j = 0; j < m; ++j) {
+      x[j] = std::clamp(points[2 * (b + j)], 0.0, w);
+      y[j] = std::clamp(points[2 * (b + j) + 1], 0.0, h);
+    }
+    for (int k = 0; k < k_count; ++k) {
+      const double c = cos[k], s = sin[k], o = origin[k];
+      const int first = offset[k], last = bins[k] - 1;
+      int* const row = index + k * kBlock;
+      for (int j = 0; j < m; ++j)
+        row[j] = first + std::clamp(static_cast<int>((x[j] * c + y[j] * s - o) * inv_bin), 0, last);
+    }
+    for (int j = 0; j < m; ++j)
+      for (int k = 0; k < k_count; ++k) ++counts[index[k * kBlock + j]];
+  }
 }
 
 void SlicedWasserstein::setTarget(const GridField& density) {
@@ -131,20 +165,12 @@ double SlicedWasserstein::distance(const PointArray& points_m) {
                         std::to_string(max_points_));
   const int chunks = chunkCount(n, kPointsPerChunk, kMaxChunks);
   const int k_count = options_.directions;
-  const double inv_bin = 1.0 / bin_m_, w = grid_.width_m, h = grid_.height_m;
   const double* p = points_m.data();
   defaultThreadPool().run(chunks, [&](int chunk) {
     int* counts = counts_.data() + static_cast<std::size_t>(chunk) * static_cast<std::size_t>(total_bins_);
     std::fill(counts, counts + total_bins_, 0);
     const Eigen::Index begin = n * chunk / chunks, end = n * (chunk + 1) / chunks;
-    for (Eigen::Index i = begin; i < end; ++i) {
-      const double x = std::clamp(p[2 * i], 0.0, w), y = std::clamp(p[2 * i + 1], 0.0, h);
-      for (int k = 0; k < k_count; ++k) {
-        const auto kk = static_cast<std::size_t>(k);
-        const int bin = static_cast<int>((x * cos_[kk] + y * sin_[kk] - origin_m_[kk]) * inv_bin);
-        ++counts[offset_[kk] + std::clamp(bin, 0, bins_[kk] - 1)];
-      }
-    }
+    countProjections(p + 2 * begin, end - begin, counts);
   });
   double sum_squares = 0.0;
   const double inv_n = 1.0 / static_cast<double>(n);
@@ -181,14 +207,23 @@ double SlicedWasserstein::transport1d(const double* cdf_a, const double* cdf_b, 
   };
   skip(cdf_a, ia);
   skip(cdf_b, ib);
+  if (ia >= bins || ib >= bins) return 0.0;
+  // Each piece starts where the last ended: a quantile is carried over, or (where its CDF was passed)
+  // at a node, so one division per piece instead of four, with the same values.
+  double qa = quantile(cdf_a, ia, q), qb = quantile(cdf_b, ib, q);
   while (ia < bins && ib < bins) {
-    const double next = std::min(cdf_a[ia + 1], cdf_b[ib + 1]);
-    const double d0 = quantile(cdf_a, ia, q) - quantile(cdf_b, ib, q);
-    const double d1 = quantile(cdf_a, ia, next) - quantile(cdf_b, ib, next);
+    const double end_a = cdf_a[ia + 1], end_b = cdf_b[ib + 1];
+    const double next = std::min(end_a, end_b);
+    const double qa1 = end_a == next ? (ia + 1.0) * bin_m : quantile(cdf_a, ia, next);
+    const double qb1 = end_b == next ? (ib + 1.0) * bin_m : quantile(cdf_b, ib, next);
+    const double d0 = qa - qb, d1 = qa1 - qb1;
     total += (next - q) * (d0 * d0 + d0 * d1 + d1 * d1) / 3.0;
     q = next;
+    const int ia_before = ia, ib_before = ib;
     skip(cdf_a, ia);
     skip(cdf_b, ib);
+    qa = ia == ia_before ? qa1 : ia * bin_m;  // a passed CDF node is exactly q: the quantile is the node
+    qb = ib == ib_before ? qb1 : ib * bin_m;
   }
   return std::sqrt(std::max(0.0, total));
 }

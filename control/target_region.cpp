@@ -61,14 +61,17 @@ double TargetRegion::pointFraction(const PointArray& points_m) {
   if (n == 0) return 0.0;
   const int chunks = chunkCount(n, kPointsPerChunk, kMaxChunks);
   const double inv_dx = 1.0 / grid_.dx(), inv_dy = 1.0 / grid_.dy();
+  const double last_x = grid_.nx - 1, last_y = grid_.ny - 1;
   const double* p = points_m.data();
+  const unsigned char* cells = cells_.data();
   defaultThreadPool().run(chunks, [&](int chunk) {
     const Eigen::Index begin = n * chunk / chunks, end = n * (chunk + 1) / chunks;
     long long inside = 0;
     for (Eigen::Index i = begin; i < end; ++i) {
-      const int ix = std::clamp(static_cast<int>(std::floor(p[2 * i] * inv_dx)), 0, grid_.nx - 1);
-      const int iy = std::clamp(static_cast<int>(std::floor(p[2 * i + 1] * inv_dy)), 0, grid_.ny - 1);
-      inside += cells_(iy, ix);
+      // Clamped before the cast, truncation is the floor (std::floor is a call without SSE4.1).
+      const int ix = static_cast<int>(std::clamp(p[2 * i] * inv_dx, 0.0, last_x));
+      const int iy = static_cast<int>(std::clamp(p[2 * i + 1] * inv_dy, 0.0, last_y));
+      inside += cells[static_cast<std::size_t>(iy) * static_cast<std::size_t>(grid_.nx) + static_cast<std::size_t>(ix)];
     }
     chunk_counts_[static_cast<std::size_t>(chunk)] = inside;
   });

@@ -31,6 +31,8 @@ struct SlicedWassersteinOptions {
 
 class SlicedWasserstein {
  public:
+  static constexpr int kMaxDirections = 180;
+
   // Sizes every buffer for up to max_points points. Throws ContractError for options out of range.
   SlicedWasserstein(const Grid& grid, int max_points, SlicedWassersteinOptions options = {});
 
@@ -54,6 +56,8 @@ class SlicedWasserstein {
   static double transport1d(const double* cdf_a, const double* cdf_b, int bins, double bin_m);
 
  private:
+  void countProjections(const double* points, Eigen::Index n, int* counts) const;  // adds to counts
+
   Grid grid_;
   SlicedWassersteinOptions options_;
   double bin_m_ = 0.0;
