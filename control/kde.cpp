@@ -308,11 +308,17 @@ void KernelDensityEstimator::estimate(const PointArray& positions_m, GridField& 
 
   Eigen::Index counted = 0;
   last_method_ = methodFor(n);
+  binned_last_ = false;
   if (last_method_ == KdeMethod::Binned)
     estimateBinned(positions_m, density_out, active, counted);
   else
     estimateTruncated(positions_m, density_out, active, counted);
+  last_counted_ = counted;
+  binned_last_ = last_method_ == KdeMethod::Binned;
+  normalise(counted, density_out);
+}
 
+void KernelDensityEstimator::normalise(Eigen::Index counted, GridField& density_out) {
   if (counted == 0) {
     density_out.setConstant(1.0 / (grid_.width_m * grid_.height_m));
     return;
@@ -320,6 +326,62 @@ void KernelDensityEstimator::estimate(const PointArray& positions_m, GridField& 
   density_out *= 1.0 / (2.0 * std::numbers::pi * static_cast<double>(counted) * bandwidth_m_ *
                         bandwidth_m_);
   applyPositiveFloor(grid_, density_out);
+}
+
+bool KernelDensityEstimator::canEstimateFromBinsOf(const KernelDensityEstimator& source) const {
+  const Grid& g = source.grid_;
+  return &source != this && source.binned_last_ && !kernel_x_.empty() && g.nx == grid_.nx && g.ny == grid_.ny &&
+         g.width_m == grid_.width_m && g.height_m == grid_.height_m &&
+         source.options_.bin_refinement % options_.bin_refinement == 0 && source.last_counted_ <= max_robots_ &&
+         methodFor(source.last_counted_) == KdeMethod::Binned;
+}
+
+void KernelDensityEstimator::estimateFromBinsOf(const KernelDensityEstimator& source, GridField& density_out) {
+  if (!canEstimateFromBinsOf(source))
+    throw ContractError("KDE: estimateFromBinsOf a source whose last estimate is not binned on a compatible lattice");
+  if (density_out.rows() != grid_.ny || density_out.cols() != grid_.nx)
+    density_out.resize(grid_.ny, grid_.nx);  // first call only
+  // Fine node j = f J + m goes (1 - m / f) to coarse node J and m / f to J + 1, along each axis: x
+  // into a coarse row (this estimator's row scratch), that row then into coarse rows J and J + 1.
+  const int f = source.options_.bin_refinement / options_.bin_refinement;
+  const int fine_nx = source.nbx_, fine_ny = source.nby_;
+  const double* fine = source.bins_.data();
+  double* const coarse = bins_.data();
+  double* const row = row_scratch_.data();
+  std::fill(coarse, coarse + static_cast<std::size_t>(nbx_) * nby_, 0.0);
+  const double inv_f = 1.0 / f;
+  for (int j = 0; j < fine_ny; ++j) {
+    std::fill(row, row + nbx_, 0.0);
+    const double* src = fine + static_cast<std::size_t>(j) * fine_nx;
+    for (int i = 0, I = 0, m = 0; i < fine_nx; ++i) {
+      if (m == 0) {
+        row[I] += src[i];
+      } else {
+        const double t = m * inv_f;
+        row[I] += (1.0 - t) * src[i];
+        row[I + 1] += t * src[i];
+      }
+      if (++m == f) m = 0, ++I;
+    }
+    const int J = j / f, m = j % f;
+    const double t = m * inv_f;
+    double* const lo = coarse + static_cast<std::size_t>(J) * nbx_;
+    if (m == 0) {
+      for (int I = 0; I < nbx_; ++I) lo[I] += row[I];
+    } else {
+      double* const hi = lo + nbx_;
+      for (int I = 0; I < nbx_; ++I) {
+        lo[I] += (1.0 - t) * row[I];
+        hi[I] += t * row[I];
+      }
+    }
+  }
+  last_method_ = KdeMethod::Binned;
+  binned_last_ = false;
+  last_counted_ = source.last_counted_;
+  convolveBins(density_out);
+  binned_last_ = true;
+  normalise(last_counted_, density_out);
 }
 
 void KernelDensityEstimator::estimateTruncated(const PointArray& positions_m,
@@ -434,8 +496,13 @@ void KernelDensityEstimator::estimateBinned(const PointArray& positions_m, GridF
       }
     });
   }
-  // 3. Separable banded convolution, each output row independently: y pass into the row's
-  //    scratch (length nbx), then x pass into the cells.
+  convolveBins(density_out);
+}
+
+void KernelDensityEstimator::convolveBins(GridField& density_out) {
+  // Separable banded convolution, each output row independently: y pass into the row's scratch
+  // (length nbx), then x pass into the cells.
+  ThreadPool& pool = defaultThreadPool();
   const int row_chunks = (grid_.ny + kRowsPerChunk - 1) / kRowsPerChunk;
   const PhaseStopCheck stop("the density estimate");
   std::atomic<bool> abandoned{false};

@@ -149,7 +149,8 @@ class SimulationHandle {
     simulation_ = std::make_shared<sc::Simulation>(config_, sc::makeLayoutObstacles(config_));
     // The estimator-independent metrics, as a run's recorder keeps them (evaluation-metrics).
     if (config_.evaluation_metrics)
-      evaluation_ = std::make_unique<sc::EvaluationMetrics>(simulation_->model(), simulation_->plant().traits().bodies);
+      evaluation_ = std::make_unique<sc::EvaluationMetrics>(simulation_->model(), simulation_->plant().traits().bodies,
+                                                          simulation_->estimator().centralKde());
   }
 
   // Runs `periods` control periods with the GIL released; a signal (Ctrl-C) is seen after the period

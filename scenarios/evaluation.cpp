@@ -159,10 +159,12 @@ double referenceBandwidth_m(const ScenarioConfig& config) {
   return kPaperBandwidth_m * std::sqrt(config.arena_width_m * config.arena_height_m);
 }
 
-EvaluationMetrics::EvaluationMetrics(const SimulationModel& model, bool bodies)
+EvaluationMetrics::EvaluationMetrics(const SimulationModel& model, bool bodies,
+                                     const control::KernelDensityEstimator* run_kde)
     : model_(model),
       bodies_(bodies),
       reference_bandwidth_m_(::swarm::scenario::referenceBandwidth_m(model.config)),
+      run_kde_(run_kde),
       sliced_(model.grid, model.config.robots, control::SlicedWassersteinOptions{model.config.sliced_directions, 4}),
       region_(model.grid, model.config.region_mass_fraction, model.config.robots) {
   const ScenarioConfig& c = model.config;
@@ -204,7 +206,13 @@ void EvaluationMetrics::sample(const SimulationState& s, const engine::ContactSt
   const double region_fraction = region_.pointFraction(s.positions_m);
   double l2_reference = s.l2_error;
   if (!(reuse_estimate_ && s.all_counted)) {
-    reference_kde_->estimate(s.positions_m, reference_estimate_);
+    if (s.all_counted && run_kde_ != nullptr && run_kde_->lastCounted() == s.positions_m.rows() &&
+        reference_kde_->canEstimateFromBinsOf(*run_kde_)) {
+      reference_kde_->estimateFromBinsOf(*run_kde_, reference_estimate_);
+      ++reference_from_run_bins_;
+    } else {
+      reference_kde_->estimate(s.positions_m, reference_estimate_);
+    }
     l2_reference = control::l2Distance(model_.grid, reference_estimate_, s.p_star);
   }
   overlaps_ = overlap_counter_ ? overlap_counter_->measure(s.positions_m) : OverlapStats{};
@@ -237,6 +245,7 @@ void EvaluationMetrics::writeSummary(JsonObject& summary) const {
       .add("l2_error_reference_initial", first_l2_reference_)
       .add("l2_error_reference_final", last_l2_reference_)
       .add("reference_estimate_reused", reuse_estimate_)
+      .add("reference_from_run_bins_samples", reference_from_run_bins_)
       .add("contacts_final", overlaps_.contacts)
       .add("robot_pairs_overlapping_final", overlaps_.robot_pairs)
       .add("max_overlap_final_m", overlaps_.max_overlap_m)

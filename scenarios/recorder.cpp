@@ -110,7 +110,8 @@ RunRecorder::RunRecorder(const ScenarioConfig& config, const Simulation& simulat
   // The estimator-independent metrics follow the common columns (which keep their places); the
   // parts' own columns stay last.
   if (config.evaluation_metrics)
-    evaluation_ = std::make_unique<EvaluationMetrics>(simulation.model(), simulation.plant().traits().bodies);
+    evaluation_ = std::make_unique<EvaluationMetrics>(simulation.model(), simulation.plant().traits().bodies,
+                                                       simulation.estimator().centralKde());
   const std::vector<std::string> columns = metricsColumns(simulation, evaluation_.get());
   values_.assign(columns.size(), 0.0);
   std::string header;

@@ -25,6 +25,7 @@ class KdeEstimator final : public DensityEstimator {
   void estimate(const EstimatorInput& input, EstimatorOutput& output) override {
     kde_.estimate(input.swarm.positions_m, output.p_hat, input.counted);
   }
+  const control::KernelDensityEstimator* centralKde() const override { return &kde_; }
 
  private:
   control::KernelDensityEstimator kde_;

@@ -395,6 +395,60 @@ TEST(KdeBinned, EstimateAllocatesNothingAfterTheFirstCall) {
   EXPECT_EQ(test::countAllocations([&] { kde.estimate(p, d); }), 0u);
 }
 
+// Coarsening another estimator's linear bins is linear binning at the coarse nodes: the estimate
+// from the bins is the estimate of the robots, at any bandwidth, up to rounding.
+TEST(KdeBinned, FromTheBinsOfAFinerEstimatorIsTheEstimateOfTheRobots) {
+  const Grid g{48, 32, 1.5, 1.0};
+  const PointArray p = clusteredSamples(g, 40000, 28);  // several binning chunks in the source
+  KernelDensityEstimator source(g, 0.03, 40000, binnedOptions(4));
+  GridField d;
+  source.estimate(p, d);
+  for (const int m : {1, 2, 4}) {
+    KernelDensityEstimator reference(g, 0.08, 40000, binnedOptions(m));
+    ASSERT_TRUE(reference.canEstimateFromBinsOf(source)) << m;
+    GridField direct, reused;
+    reference.estimate(p, direct);
+    reference.estimateFromBinsOf(source, reused);
+    EXPECT_LT(relativeError(reused, direct), 1e-13) << "refinement " << m;
+    EXPECT_EQ(reference.lastCounted(), 40000);
+    EXPECT_EQ(test::countAllocations([&] { reference.estimateFromBinsOf(source, reused); }), 0u);
+  }
+  // The robots an active mask left out are left out of the bins too.
+  std::vector<unsigned char> active(40000, 1);
+  for (int i = 0; i < 40000; i += 3) active[static_cast<std::size_t>(i)] = 0;
+  source.estimate(p, d, &active);
+  KernelDensityEstimator reference(g, 0.08, 40000, binnedOptions(2));
+  PointArray kept(0, 2);
+  for (int i = 0; i < 40000; ++i)
+    if (active[static_cast<std::size_t>(i)] != 0) kept.conservativeResize(kept.rows() + 1, 2), kept.row(kept.rows() - 1) = p.row(i);
+  GridField direct, reused;
+  reference.estimate(kept, direct);
+  reference.estimateFromBinsOf(source, reused);
+  EXPECT_LT(relativeError(reused, direct), 1e-13);
+}
+
+TEST(KdeBinned, FromBinsOnlyWhereTheyAreThoseOfTheLastBinnedEstimate) {
+  const Grid g{48, 32, 1.5, 1.0};
+  const PointArray p = uniformSamples(g, 5000, 29);
+  KernelDensityEstimator source(g, 0.03, 5000, binnedOptions(4));
+  KernelDensityEstimator reference(g, 0.08, 5000, binnedOptions(2));
+  GridField d;
+  EXPECT_FALSE(reference.canEstimateFromBinsOf(source)) << "no estimate yet";
+  source.estimate(p, d);
+  EXPECT_TRUE(reference.canEstimateFromBinsOf(source));
+  EXPECT_FALSE(reference.canEstimateFromBinsOf(reference)) << "its own bins";
+  KernelDensityEstimator thirds(g, 0.08, 5000, binnedOptions(3));
+  EXPECT_FALSE(thirds.canEstimateFromBinsOf(source)) << "4 nodes per cell do not coarsen to 3";
+  KernelDensityEstimator other_grid(Grid{48, 32, 1.5, 1.2}, 0.08, 5000, binnedOptions(2));
+  EXPECT_FALSE(other_grid.canEstimateFromBinsOf(source));
+  KernelDensityEstimator truncated_reference(g, 0.08, 5000, kTruncated);
+  EXPECT_FALSE(truncated_reference.canEstimateFromBinsOf(source)) << "it would not bin";
+  EXPECT_THROW(truncated_reference.estimateFromBinsOf(source, d), ContractError);
+  KernelDensityEstimator truncated_source(g, 0.03, 5000, kTruncated);
+  truncated_source.estimate(p, d);
+  EXPECT_FALSE(reference.canEstimateFromBinsOf(truncated_source)) << "its last estimate did not bin";
+}
+
 TEST(KdeAuto, TruncatedForThePaperSetupBinnedForLargeN) {
   const Grid g{64, 64, 1.0, 1.0};
   KernelDensityEstimator kde(g, 0.045, 1000000);

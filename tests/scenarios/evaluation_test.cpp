@@ -8,6 +8,7 @@
 #include <swarm/control/grid.hpp>
 #include <swarm/control/kde.hpp>
 #include <swarm/scenario/builtin_parts.hpp>
+#include <swarm/scenario/outputs.hpp>
 #include <swarm/scenario/simulation.hpp>
 
 #include <gtest/gtest.h>
@@ -113,6 +114,38 @@ TEST(EvaluationMetrics, ReferenceL2IsTheFixedBandwidthKdeOfThePositions) {
   EXPECT_LE(values[1], 1.0);
   EXPECT_GE(values[2], c.region_mass_fraction - 1e-12);
   EXPECT_EQ(metrics.overlaps().contacts, 0) << "point robots never overlap";
+}
+
+// At large N the run's estimator bins every robot; the reference estimate is then made from those
+// bins (no pass over the robots), and is still the reference KDE of the positions.
+TEST(EvaluationMetrics, ReferenceFromTheRunsBinsIsTheReferenceKdeOfThePositions) {
+  ScenarioConfig c = shortRun("ideal");
+  c.robots = 20000;
+  c.params<KdeParams>().bandwidth_m = 0.03;  // binned: 4 nodes per cell
+  c.reference_bandwidth_m = 0.09;           // 2 nodes per cell (h / 8 per node): a coarsening of the run's
+  Simulation simulation(c);
+  for (int k = 0; k < 5; ++k) simulation.advance();
+  const control::KernelDensityEstimator* run_kde = simulation.estimator().centralKde();
+  ASSERT_NE(run_kde, nullptr);
+  ASSERT_EQ(run_kde->lastMethod(), control::KdeMethod::Binned);
+  EvaluationMetrics metrics(simulation.model(), false, run_kde);
+  EvaluationMetrics own(simulation.model(), false);
+  std::vector<double> values(EvaluationMetrics::columns().size()), own_values(values.size());
+  metrics.sample(simulation.state(), engine::ContactStats{}, values.data());
+  own.sample(simulation.state(), engine::ContactStats{}, own_values.data());
+  const control::Grid& grid = simulation.model().grid;
+  control::KernelDensityEstimator kde(grid, 0.09, c.robots, control::KdeOptions{control::KdeMethod::Binned, 2});
+  GridField p_ref = grid.zeros();
+  kde.estimate(simulation.state().positions_m, p_ref);
+  const double reference = control::l2Distance(grid, p_ref, simulation.state().p_star);
+  EXPECT_NEAR(values[3], reference, 1e-12 * reference);
+  EXPECT_NEAR(own_values[3], reference, 1e-12 * reference);
+  JsonObject summary, own_summary;
+  metrics.writeSummary(summary);
+  own.writeSummary(own_summary);
+  EXPECT_NE(summary.str().find("\"reference_from_run_bins_samples\": 1"), std::string::npos) << summary.str();
+  EXPECT_NE(own_summary.str().find("\"reference_from_run_bins_samples\": 0"), std::string::npos);
+  EXPECT_EQ(test::countAllocations([&] { metrics.sample(simulation.state(), engine::ContactStats{}, values.data()); }), 0u);
 }
 
 // The metrics only read the state: a run with them is bitwise the run without them.

@@ -67,12 +67,26 @@ class KernelDensityEstimator {
   KdeMethod lastMethod() const { return last_method_; }
   // Proven bound on max|binned - exact| / max|exact| for this grid, bandwidth and refinement.
   double binnedRelativeErrorBound() const;
+  // Robots counted by the last estimate() (0 before the first).
+  Eigen::Index lastCounted() const { return last_counted_; }
+
+  // Whether estimateFromBinsOf(source) stands for estimate() of the robots source counted last:
+  // source's last estimate was binned on this grid, at a bin refinement that is a multiple of this
+  // one's, and this estimator would bin that many robots too.
+  bool canEstimateFromBinsOf(const KernelDensityEstimator& source) const;
+  // The estimate of the robots source's last estimate() counted, from its bins, without a pass over
+  // the robots: each of its nodes is split linearly between the coarser nodes around it, which is
+  // linear binning at those nodes (exact up to rounding, as both are linear in the position within a
+  // coarse bin). Throws ContractError unless canEstimateFromBinsOf(source). Allocates nothing.
+  void estimateFromBinsOf(const KernelDensityEstimator& source, GridField& density_out);
 
  private:
   void estimateTruncated(const PointArray& positions_m, GridField& density_out,
                          const std::vector<unsigned char>* active, Eigen::Index& counted);
   void estimateBinned(const PointArray& positions_m, GridField& density_out,
                       const std::vector<unsigned char>* active, Eigen::Index& counted);
+  void convolveBins(GridField& density_out);  // bins_ (grid 0) -> unnormalised estimate
+  void normalise(Eigen::Index counted, GridField& density_out);
   void buildBinnedKernels();
   double computeBinnedBound() const;
 
@@ -81,6 +95,8 @@ class KernelDensityEstimator {
   int max_robots_ = 0;
   KdeOptions options_;
   KdeMethod last_method_ = KdeMethod::Truncated;
+  Eigen::Index last_counted_ = 0;
+  bool binned_last_ = false;  // the last estimate completed binned: bins_ (grid 0) hold its robots
   // Truncated: per chunk, one robot's 1-D reflected kernel weights per axis (nx and ny entries)
   // and, for chunks after the first, a partial grid.
   int truncated_chunks_ = 1;

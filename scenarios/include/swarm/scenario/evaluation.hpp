@@ -63,7 +63,11 @@ OverlapStats measureOverlapsBruteForce(const engine::WorldDescription& world, co
 class EvaluationMetrics {
  public:
   // bodies: the plant's robots have a size (else no overlaps are counted: points never collide).
-  EvaluationMetrics(const SimulationModel& model, bool bodies);
+  // run_kde: the run's central KDE (DensityEstimator::centralKde()), or null. Its bins, where its
+  // last estimate binned every robot on a lattice the reference's own is a coarsening of, give the
+  // reference estimate without another pass over the robots (the same estimate up to rounding).
+  // sample() must then be given the state that estimate was made from (the recorder's case).
+  EvaluationMetrics(const SimulationModel& model, bool bodies, const control::KernelDensityEstimator* run_kde = nullptr);
   ~EvaluationMetrics();
 
   // Appended to metrics.csv after every other column, in this order.
@@ -82,6 +86,7 @@ class EvaluationMetrics {
   const SimulationModel& model_;
   bool bodies_;
   double reference_bandwidth_m_;
+  const control::KernelDensityEstimator* run_kde_;
   bool reuse_estimate_;  // the run's estimator is this very KDE: its p_hat is the reference estimate
   control::SlicedWasserstein sliced_;
   control::TargetRegion region_;
@@ -91,6 +96,7 @@ class EvaluationMetrics {
   OverlapStats overlaps_;
   double max_overlap_run_m_ = 0.0;
   int samples_ = 0;
+  int reference_from_run_bins_ = 0;  // samples whose reference estimate came from the run's bins
   double first_sw2_ = 0.0, last_sw2_ = 0.0, last_region_fraction_ = 0.0, last_l2_reference_ = 0.0;
   double first_l2_reference_ = 0.0;
   double seconds_ = 0.0;

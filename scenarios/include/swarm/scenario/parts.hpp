@@ -27,6 +27,10 @@
 #include <string>
 #include <vector>
 
+namespace swarm::control {
+class KernelDensityEstimator;
+}
+
 namespace swarm::scenario {
 
 struct SimulationModel;
@@ -125,6 +129,9 @@ class DensityEstimator : public PartOutputs {
   virtual EstimatorTraits traits() const { return {}; }
   // Who heard whom in the last estimate, for drawing (distributed estimators; null otherwise).
   virtual const control::CommGraph* communicationGraph() const { return nullptr; }
+  // The central KDE whose last estimate is p_hat, where this estimator is one (null otherwise): the
+  // evaluation metrics reuse its bins for their reference estimate.
+  virtual const control::KernelDensityEstimator* centralKde() const { return nullptr; }
   // Writes p_hat: mass 1 over the arena, finite, > 0 everywhere (what keeps the paper's law
   // finite); a distributed estimator also each robot's own estimate.
   virtual void estimate(const EstimatorInput& input, EstimatorOutput& output) = 0;
