@@ -238,7 +238,8 @@ KernelDensityEstimator::KernelDensityEstimator(const Grid& grid, double bandwidt
 void KernelDensityEstimator::buildBinnedKernels() {
   binned_chunks_ = chunkCount(max_robots_, kBinnedRobotsPerChunk, kBinnedMaxChunks);
   bins_.assign(static_cast<std::size_t>(binned_chunks_) * nbx_ * nby_, 0.0);
-  row_scratch_.assign(static_cast<std::size_t>(grid_.ny) * nbx_, 0.0);
+  // Per output row (the convolution) or per chunk of 32 node rows (coarsening another's bins).
+  row_scratch_.assign(static_cast<std::size_t>(std::max(grid_.ny, (nby_ + 31) / 32)) * nbx_, 0.0);
   const double reach_m = kernelReach(bandwidth_m_, grid_);
   const double h = bandwidth_m_;
   // Weight of bin node k (at k * delta) for cell i: the truncated reflected 1-D kernel.
@@ -342,40 +343,46 @@ void KernelDensityEstimator::estimateFromBinsOf(const KernelDensityEstimator& so
   if (density_out.rows() != grid_.ny || density_out.cols() != grid_.nx)
     density_out.resize(grid_.ny, grid_.nx);  // first call only
   // Fine node j = f J + m goes (1 - m / f) to coarse node J and m / f to J + 1, along each axis: x
-  // into a coarse row (this estimator's row scratch), that row then into coarse rows J and J + 1.
+  // into a coarse row (row scratch), that row then into coarse rows J and J + 1. Chunks of coarse
+  // rows each take the fine rows that reach them, in order: every sum is the serial one.
   const int f = source.options_.bin_refinement / options_.bin_refinement;
   const int fine_nx = source.nbx_, fine_ny = source.nby_;
   const double* fine = source.bins_.data();
   double* const coarse = bins_.data();
-  double* const row = row_scratch_.data();
-  std::fill(coarse, coarse + static_cast<std::size_t>(nbx_) * nby_, 0.0);
   const double inv_f = 1.0 / f;
-  for (int j = 0; j < fine_ny; ++j) {
-    std::fill(row, row + nbx_, 0.0);
-    const double* src = fine + static_cast<std::size_t>(j) * fine_nx;
-    for (int i = 0, I = 0, m = 0; i < fine_nx; ++i) {
-      if (m == 0) {
-        row[I] += src[i];
-      } else {
-        const double t = m * inv_f;
-        row[I] += (1.0 - t) * src[i];
-        row[I + 1] += t * src[i];
+  const int row_chunks = (nby_ + 31) / 32;
+  defaultThreadPool().run(row_chunks, [&](int rc) {
+    const int J0 = rc * 32, J1 = std::min(nby_, J0 + 32);
+    std::fill(coarse + static_cast<std::size_t>(J0) * nbx_, coarse + static_cast<std::size_t>(J1) * nbx_, 0.0);
+    double* const row = row_scratch_.data() + static_cast<std::size_t>(rc) * nbx_;
+    for (int j = std::max(0, f * (J0 - 1) + 1); j < std::min(fine_ny, f * (J1 - 1) + f); ++j) {
+      std::fill(row, row + nbx_, 0.0);
+      const double* src = fine + static_cast<std::size_t>(j) * fine_nx;
+      for (int i = 0, I = 0, m = 0; i < fine_nx; ++i) {
+        if (m == 0) {
+          row[I] += src[i];
+        } else {
+          const double t = m * inv_f;
+          row[I] += (1.0 - t) * src[i];
+          row[I + 1] += t * src[i];
+        }
+        if (++m == f) m = 0, ++I;
       }
-      if (++m == f) m = 0, ++I;
-    }
-    const int J = j / f, m = j % f;
-    const double t = m * inv_f;
-    double* const lo = coarse + static_cast<std::size_t>(J) * nbx_;
-    if (m == 0) {
-      for (int I = 0; I < nbx_; ++I) lo[I] += row[I];
-    } else {
-      double* const hi = lo + nbx_;
-      for (int I = 0; I < nbx_; ++I) {
-        lo[I] += (1.0 - t) * row[I];
-        hi[I] += t * row[I];
+      const int J = j / f, m = j % f;
+      const double t = m * inv_f;
+      if (J >= J0 && J < J1) {
+        double* const lo = coarse + static_cast<std::size_t>(J) * nbx_;
+        if (m == 0)
+          for (int I = 0; I < nbx_; ++I) lo[I] += row[I];
+        else
+          for (int I = 0; I < nbx_; ++I) lo[I] += (1.0 - t) * row[I];
+      }
+      if (m != 0 && J + 1 >= J0 && J + 1 < J1) {
+        double* const hi = coarse + static_cast<std::size_t>(J + 1) * nbx_;
+        for (int I = 0; I < nbx_; ++I) hi[I] += t * row[I];
       }
     }
-  }
+  });
   last_method_ = KdeMethod::Binned;
   binned_last_ = false;
   last_counted_ = source.last_counted_;

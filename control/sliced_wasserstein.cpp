@@ -14,6 +14,115 @@ namespace {
 // counts are integers, so their sum is the same in any order.
 constexpr long long kPointsPerChunk = 32768;
 constexpr int kMaxChunks = 32;
+// Cells: points per chunk of the sub-cell count (each chunk its own counts), sub-cell rows per chunk
+// of the projection (each its own fine-node counts), and fine nodes per bin.
+constexpr long long kCellPointsPerChunk = 131072;
+constexpr int kCellMaxChunks = 4;
+constexpr long long kSubcellRowsPerChunk = 64;
+constexpr int kProjectionMaxChunks = 8;
+constexpr int kFinePerBin = 4;
+constexpr int kCellBlock = 64;  // points or sub-cells whose indices are computed together
+
+// f(k) for every direction (or group). Each is computed alone, so running them on the pool changes
+// nothing but the time; below kParallelWork operations in all, waking the pool costs more than it saves.
+constexpr long long kParallelWork = 65536;
+template <class F>
+void forEachDirection(long long work, int directions, F&& f) {
+  if (work >= kParallelWork)
+    defaultThreadPool().run(directions, f);
+  else
+    for (int k = 0; k < directions; ++k) f(k);
+}
+
+// The 1-D transport of transport1d, one piece at a time: several directions' merges advance in
+// lockstep, so that their chains of dependent loads and divisions overlap. Both quantile functions
+// are linear between the breakpoints {cdf_a[i]} U {cdf_b[j]}: the integral of their squared
+// difference over each piece is (dq / 3)(d0^2 + d0 d1 + d1^2).
+class QuantileMerge {
+ public:
+  QuantileMerge() = default;  // done
+  QuantileMerge(const double* cdf_a, const double* cdf_b, int bins, double bin_m)
+      : a_(cdf_a), b_(cdf_b), bins_(bins), bin_m_(bin_m) {
+    while (ia_ < bins_ && a_[ia_ + 1] <= 0.0) ++ia_;  // bins empty from the start
+    while (ib_ < bins_ && b_[ib_ + 1] <= 0.0) ++ib_;
+    if (!done()) qa_ = quantile(a_, ia_, 0.0), qb_ = quantile(b_, ib_, 0.0);
+  }
+  bool done() const { return ia_ >= bins_ || ib_ >= bins_; }
+  // A piece ends where one CDF (or both) reaches its next node; that one's quantile is then its node
+  // (x / x = 1 in the formula), so one division per piece, and the quantiles at the end of a piece
+  // start the next. An empty bin is passed as a piece of length 0.
+  void step() {
+    const double end_a = a_[ia_ + 1], end_b = b_[ib_ + 1];
+    const bool a_ends = end_a <= end_b, b_ends = end_b <= end_a;
+    const double next = a_ends ? end_a : end_b;
+    const double inner = a_ends ? quantile(b_, ib_, next) : quantile(a_, ia_, next);  // unused if both end
+    const double qa1 = a_ends ? (ia_ + 1.0) * bin_m_ : inner;
+    const double qb1 = b_ends ? (ib_ + 1.0) * bin_m_ : inner;
+    const double d0 = qa_ - qb_, d1 = qa1 - qb1;
+    total_ += (next - q_) * (d0 * d0 + d0 * d1 + d1 * d1) / 3.0;
+    q_ = next;
+    ia_ += a_ends ? 1 : 0;
+    ib_ += b_ends ? 1 : 0;
+    qa_ = qa1;
+    qb_ = qb1;
+  }
+  double distance() const { return std::sqrt(std::max(0.0, total_)); }
+
+ private:
+  double quantile(const double* cdf, int i, double level) const {
+    return (i + (level - cdf[i]) / (cdf[i + 1] - cdf[i])) * bin_m_;
+  }
+  const double* a_ = nullptr;
+  const double* b_ = nullptr;
+  int bins_ = 0, ia_ = 0, ib_ = 0;
+  double bin_m_ = 0.0, q_ = 0.0, qa_ = 0.0, qb_ = 0.0, total_ = 0.0;
+};
+constexpr int kMergesInLockstep = 4;
+
+// Counts each point in its sub-cell (blocks: the indices vectorise, the increments do not).
+__attribute__((target_clones("avx2", "default")))
+void countSubcells(const double* points, Eigen::Index n, double inv_ax, double inv_ay, int nx, int ny, int* counts) {
+  const double last_x = nx - 1, last_y = ny - 1;
+  int index[kCellBlock];
+  for (Eigen::Index b = 0; b < n; b += kCellBlock) {
+    const int m = static_cast<int>(std::min<Eigen::Index>(kCellBlock, n - b));
+    for (int j = 0; j < m; ++j) {
+      const int ix = static_cast<int>(std::clamp(points[2 * (b + j)] * inv_ax, 0.0, last_x));
+      const int iy = static_cast<int>(std::clamp(points[2 * (b + j) + 1] * inv_ay, 0.0, last_y));
+      index[j] = iy * nx + ix;
+    }
+    for (int j = 0; j < m; ++j) ++counts[index[j]];
+  }
+}
+
+// Adds each sub-cell's count of rows [row0, row1) at the fine node nearest its projected lower corner,
+// for every direction.
+__attribute__((target_clones("avx2", "default")))
+void projectSubcells(const int* counts, int nx, int row0, int row1, double ax, double ay, int k_count,
+                     const double* cos, const double* sin, const double* corner, const int* first,
+                     const int* last, double inv_fine, int* fine) {
+  double x[kCellBlock];
+  int index[SlicedWasserstein::kMaxDirections * kCellBlock];
+  for (int iy = row0; iy < row1; ++iy) {
+    const int* row = counts + static_cast<std::size_t>(iy) * nx;
+    const double y = iy * ay;
+    for (int b = 0; b < nx; b += kCellBlock) {
+      const int m = std::min(kCellBlock, nx - b);
+      for (int j = 0; j < m; ++j) x[j] = (b + j) * ax;
+      for (int k = 0; k < k_count; ++k) {
+        const double c = cos[k], s = sin[k], o = corner[k];
+        const int f0 = first[k], fl = last[k];
+        int* const out = index + k * kCellBlock;
+        for (int j = 0; j < m; ++j) out[j] = f0 + std::min(static_cast<int>((x[j] * c + y * s + o) * inv_fine + 0.5), fl);
+      }
+      for (int j = 0; j < m; ++j) {
+        const int count = row[b + j];
+        if (count == 0) continue;
+        for (int k = 0; k < k_count; ++k) fine[index[k * kCellBlock + j]] += count;
+      }
+    }
+  }
+}
 
 }  // namespace
 
@@ -50,7 +159,60 @@ SlicedWasserstein::SlicedWasserstein(const Grid& grid, int max_points, SlicedWas
   point_cdf_.assign(target_cdf_.size(), 0.0);
   spline_.assign(3 * static_cast<std::size_t>(total_bins_), 0.0);
   chunks_ = chunkCount(max_points, kPointsPerChunk, kMaxChunks);
-  counts_.assign(static_cast<std::size_t>(chunks_) * static_cast<std::size_t>(total_bins_), 0);
+  sub_nx_ = grid.nx * options.bins_per_cell;
+  sub_ny_ = grid.ny * options.bins_per_cell;
+  const double ax = grid.dx() / options.bins_per_cell, ay = grid.dy() / options.bins_per_cell;
+  for (int k = 0; k < k_count; ++k) {
+    const auto kk = static_cast<std::size_t>(k);
+    cells_bound_m_ = std::max(cells_bound_m_, ax * std::abs(cos_[kk]) + ay * sin_[kk]);
+  }
+  cells_bound_m_ += bin_m_ / (2.0 * kFinePerBin) + bin_m_;
+  // Buffers for the method(s) this instance can use only: Cells holds grids of sub-cells.
+  if (methodFor(max_points) == SlicedMethod::Cells || options.method == SlicedMethod::Cells) buildCells();
+  if (methodFor(1) == SlicedMethod::Points || methodFor(max_points) == SlicedMethod::Points)
+    counts_.assign(static_cast<std::size_t>(chunks_) * static_cast<std::size_t>(total_bins_), 0);
+}
+
+SlicedMethod SlicedWasserstein::methodFor(Eigen::Index n) const {
+  if (options_.method != SlicedMethod::Auto) return options_.method;
+  const double subcells = static_cast<double>(sub_nx_) * static_cast<double>(sub_ny_);
+  return static_cast<double>(n) >= kSlicedCellsPointsPerSubcell * subcells ? SlicedMethod::Cells : SlicedMethod::Points;
+}
+
+void SlicedWasserstein::buildCells() {
+  const int k_count = options_.directions;
+  const std::size_t subcells = static_cast<std::size_t>(sub_nx_) * static_cast<std::size_t>(sub_ny_);
+  if (subcells > (std::size_t{1} << 30))
+    throw ContractError("SlicedWasserstein: " + std::to_string(subcells) + " sub-cells are too many for Cells");
+  cell_counts_.assign(static_cast<std::size_t>(chunkCount(max_points_, kCellPointsPerChunk, kCellMaxChunks)) * subcells, 0);
+  fine_offset_.resize(static_cast<std::size_t>(k_count));
+  fine_nodes_.resize(static_cast<std::size_t>(k_count));
+  spread_offset_.resize(static_cast<std::size_t>(k_count));
+  spread_taps_.resize(static_cast<std::size_t>(k_count));
+  spread_cdf_.clear();
+  total_fine_ = 0;
+  const double ax = grid_.dx() / options_.bins_per_cell, ay = grid_.dy() / options_.bins_per_cell;
+  const double fine_m = bin_m_ / kFinePerBin;
+  for (int k = 0; k < k_count; ++k) {
+    const auto kk = static_cast<std::size_t>(k);
+    fine_nodes_[kk] = bins_[kk] * kFinePerBin + 1;
+    fine_offset_[kk] = total_fine_;
+    total_fine_ += fine_nodes_[kk];
+    // CDF of a unit mass uniform over a sub-cell, projected (a trapezoid from 0 to wa + wb), at u:
+    // [r(u) - r(u - wa) - r(u - wb) + r(u - wa - wb)] / (wa wb), r(v) = max(v, 0)^2 / 2.
+    const double wa = ax * std::abs(cos_[kk]), wb = ay * sin_[kk];
+    const auto r = [](double v) { return v > 0.0 ? 0.5 * v * v : 0.0; };
+    spread_offset_[kk] = static_cast<int>(spread_cdf_.size());
+    int taps = 0;
+    for (; taps * fine_m < wa + wb; ++taps) {
+      const double u = taps * fine_m;
+      spread_cdf_.push_back((r(u) - r(u - wa) - r(u - wb) + r(u - wa - wb)) / (wa * wb));
+    }
+    spread_taps_[kk] = taps;
+  }
+  const int projection_chunks = chunkCount(sub_ny_, kSubcellRowsPerChunk, kProjectionMaxChunks);
+  fine_counts_.assign(static_cast<std::size_t>(projection_chunks) * static_cast<std::size_t>(total_fine_), 0);
+  prefix_.assign(static_cast<std::size_t>(total_fine_ + k_count), 0);
 }
 
 double SlicedWasserstein::directionAngle(int k) const {
@@ -111,7 +273,8 @@ void SlicedWasserstein::setTarget(const GridField& density) {
   // trapezoid whose density is m / (A B) [(s-b0)+ - (s-b1)+ - (s-b2)+ + (s-b3)+] (A, B the widths).
   // The CDF at a node t is then the sum over breakpoints below t of sign c (t - b)^2 / 2, which
   // running sums of c, c b and c b^2 over the bins give exactly.
-  for (int k = 0; k < options_.directions; ++k) {
+  // Directions on the pool (each writes its own bins) where the grid is large.
+  forEachDirection(4LL * grid_.nx * grid_.ny * options_.directions, options_.directions, [&](int k) {
     const auto kk = static_cast<std::size_t>(k);
     const double c = cos_[kk], s = sin_[kk], origin = origin_m_[kk];
     const int bins = bins_[kk];
@@ -120,7 +283,7 @@ void SlicedWasserstein::setTarget(const GridField& density) {
     const double width_x = dx * std::abs(c), width_y = dy * s;
     const double inv_area = 1.0 / (width_x * width_y);
     const auto deposit = [&](double b, double weight) {
-      const int bin = std::max(0, static_cast<int>(std::floor(b / bin_m_)));
+      const int bin = static_cast<int>(std::max(0.0, b / bin_m_));  // the floor (std::floor is a call without SSE4.1)
       if (bin >= bins) return;  // at or beyond the last node: adds nothing to any node
       double* cell = spline + 3 * static_cast<std::size_t>(bin);
       cell[0] += weight;
@@ -155,7 +318,7 @@ void SlicedWasserstein::setTarget(const GridField& density) {
     const double total = cdf[bins];
     for (int i = 1; i < bins; ++i) cdf[i] /= total;
     cdf[bins] = 1.0;
-  }
+  });
 }
 
 double SlicedWasserstein::distance(const PointArray& points_m) {
@@ -163,8 +326,37 @@ double SlicedWasserstein::distance(const PointArray& points_m) {
   if (n < 1 || n > max_points_)
     throw ContractError("SlicedWasserstein::distance: " + std::to_string(n) + " points, need 1.." +
                         std::to_string(max_points_));
-  const int chunks = chunkCount(n, kPointsPerChunk, kMaxChunks);
+  last_method_ = methodFor(n);
+  if (last_method_ == SlicedMethod::Cells)
+    cellCdfs(points_m);
+  else
+    pointCdfs(points_m);
   const int k_count = options_.directions;
+  const int groups = (k_count + kMergesInLockstep - 1) / kMergesInLockstep;
+  forEachDirection(2LL * total_bins_, groups, [&](int g) {
+    QuantileMerge merges[kMergesInLockstep];
+    const int k0 = g * kMergesInLockstep, count = std::min(kMergesInLockstep, k_count - k0);
+    for (int j = 0; j < count; ++j) {
+      const auto kk = static_cast<std::size_t>(k0 + j);
+      merges[j] = QuantileMerge(point_cdf_.data() + offset_[kk] + k0 + j, target_cdf_.data() + offset_[kk] + k0 + j,
+                                bins_[kk], bin_m_);
+    }
+    for (bool any = true; any;) {
+      any = false;
+      for (QuantileMerge& merge : merges)
+        if (!merge.done()) merge.step(), any = true;
+    }
+    for (int j = 0; j < count; ++j) directional_[static_cast<std::size_t>(k0 + j)] = merges[j].distance();
+  });
+  double sum_squares = 0.0;
+  for (const double w2 : directional_) sum_squares += w2 * w2;
+  return std::sqrt(sum_squares / k_count);
+}
+
+
+void SlicedWasserstein::pointCdfs(const PointArray& points_m) {
+  const Eigen::Index n = points_m.rows();
+  const int chunks = chunkCount(n, kPointsPerChunk, kMaxChunks);
   const double* p = points_m.data();
   defaultThreadPool().run(chunks, [&](int chunk) {
     int* counts = counts_.data() + static_cast<std::size_t>(chunk) * static_cast<std::size_t>(total_bins_);
@@ -172,9 +364,8 @@ double SlicedWasserstein::distance(const PointArray& points_m) {
     const Eigen::Index begin = n * chunk / chunks, end = n * (chunk + 1) / chunks;
     countProjections(p + 2 * begin, end - begin, counts);
   });
-  double sum_squares = 0.0;
   const double inv_n = 1.0 / static_cast<double>(n);
-  for (int k = 0; k < k_count; ++k) {
+  forEachDirection(static_cast<long long>(total_bins_) * chunks, options_.directions, [&](int k) {
     const auto kk = static_cast<std::size_t>(k);
     const int bins = bins_[kk];
     double* cdf = point_cdf_.data() + offset_[kk] + k;
@@ -187,45 +378,95 @@ double SlicedWasserstein::distance(const PointArray& points_m) {
       cdf[i + 1] = static_cast<double>(cumulative) * inv_n;
     }
     cdf[bins] = 1.0;
-    const double w2 = transport1d(cdf, target_cdf_.data() + offset_[kk] + k, bins, bin_m_);
-    directional_[kk] = w2;
-    sum_squares += w2 * w2;
+  });
+}
+
+void SlicedWasserstein::cellCdfs(const PointArray& points_m) {
+  if (fine_counts_.empty()) throw ContractError("SlicedWasserstein: Cells on an instance not built for it");
+  const Eigen::Index n = points_m.rows();
+  ThreadPool& pool = defaultThreadPool();
+  const std::size_t subcells = static_cast<std::size_t>(sub_nx_) * static_cast<std::size_t>(sub_ny_);
+  const double ax = grid_.dx() / options_.bins_per_cell, ay = grid_.dy() / options_.bins_per_cell;
+  // 1. Points into sub-cells, a count grid per chunk of points, summed into the first (integers:
+  //    the same in any order).
+  const int chunks = chunkCount(n, kCellPointsPerChunk, kCellMaxChunks);
+  const double* p = points_m.data();
+  pool.run(chunks, [&](int chunk) {
+    int* counts = cell_counts_.data() + static_cast<std::size_t>(chunk) * subcells;
+    std::fill(counts, counts + subcells, 0);
+    const Eigen::Index begin = n * chunk / chunks, end = n * (chunk + 1) / chunks;
+    countSubcells(p + 2 * begin, end - begin, 1.0 / ax, 1.0 / ay, sub_nx_, sub_ny_, counts);
+  });
+  const int row_chunks = chunkCount(sub_ny_, kSubcellRowsPerChunk, kProjectionMaxChunks);
+  const auto rows = [&](int chunk, int& r0, int& r1) {
+    r0 = static_cast<int>(static_cast<long long>(sub_ny_) * chunk / row_chunks);
+    r1 = static_cast<int>(static_cast<long long>(sub_ny_) * (chunk + 1) / row_chunks);
+  };
+  if (chunks > 1)
+    pool.run(row_chunks, [&](int chunk) {
+      int r0, r1;
+      rows(chunk, r0, r1);
+      int* const sum = cell_counts_.data();
+      for (int c = 1; c < chunks; ++c) {
+        const int* counts = cell_counts_.data() + static_cast<std::size_t>(c) * subcells;
+        for (std::size_t i = static_cast<std::size_t>(r0) * sub_nx_; i < static_cast<std::size_t>(r1) * sub_nx_; ++i)
+          sum[i] += counts[i];
+      }
+    });
+  // 2. Each sub-cell's count at the fine node of its projected lower corner, per chunk of rows.
+  const int k_count = options_.directions;
+  double corner[kMaxDirections];
+  int last[kMaxDirections];
+  for (int k = 0; k < k_count; ++k) {
+    const auto kk = static_cast<std::size_t>(k);
+    corner[k] = std::min(0.0, ax * cos_[kk]) - origin_m_[kk];
+    last[k] = fine_nodes_[kk] - 1;
   }
-  return std::sqrt(sum_squares / k_count);
+  const double inv_fine = kFinePerBin / bin_m_;
+  pool.run(row_chunks, [&](int chunk) {
+    int r0, r1;
+    rows(chunk, r0, r1);
+    int* const fine = fine_counts_.data() + static_cast<std::size_t>(chunk) * static_cast<std::size_t>(total_fine_);
+    std::fill(fine, fine + total_fine_, 0);
+    projectSubcells(cell_counts_.data(), sub_nx_, r0, r1, ax, ay, k_count, cos_.data(), sin_.data(), corner,
+                    fine_offset_.data(), last, inv_fine, fine);
+  });
+  // 3. Per direction, the CDF at the bin nodes: the fine nodes a whole trapezoid below count fully,
+  //    the few within one count by the trapezoid's CDF (a fixed-order sum: any thread count).
+  const double inv_n = 1.0 / static_cast<double>(n);
+  forEachDirection(static_cast<long long>(total_fine_) * row_chunks, k_count, [&](int k) {
+    const auto kk = static_cast<std::size_t>(k);
+    const int nodes = fine_nodes_[kk], bins = bins_[kk], taps = spread_taps_[kk];
+    const double* spread = spread_cdf_.data() + spread_offset_[kk];
+    long long* const prefix = prefix_.data() + fine_offset_[kk] + k;  // prefix[i]: counts at fine nodes below i
+    prefix[0] = 0;
+    for (int f = 0; f < nodes; ++f) {
+      long long sum = 0;
+      for (int chunk = 0; chunk < row_chunks; ++chunk)
+        sum += fine_counts_[static_cast<std::size_t>(chunk) * static_cast<std::size_t>(total_fine_) +
+                            static_cast<std::size_t>(fine_offset_[kk] + f)];
+      prefix[f + 1] = prefix[f] + sum;
+    }
+    const auto count = [&](int f) { return static_cast<double>(prefix[f + 1] - prefix[f]); };
+    double* cdf = point_cdf_.data() + offset_[kk] + k;
+    cdf[0] = 0.0;
+    for (int i = 1; i < bins; ++i) {
+      const int top = i * kFinePerBin;  // the fine node at bin node i
+      const int full = std::clamp(top - taps + 1, 0, nodes);
+      double below = static_cast<double>(prefix[full]);
+      for (int d = 1; d < taps; ++d)
+        if (top - d >= full && top - d < nodes) below += count(top - d) * spread[d];
+      // Rounding: keep the CDF monotone and within [0, 1].
+      cdf[i] = std::clamp(below * inv_n, cdf[i - 1], 1.0);
+    }
+    cdf[bins] = 1.0;
+  });
 }
 
 double SlicedWasserstein::transport1d(const double* cdf_a, const double* cdf_b, int bins, double bin_m) {
-  // Both quantile functions are linear between the breakpoints {cdf_a[i]} U {cdf_b[j]}: the integral
-  // of their squared difference over each piece is (dq / 3)(d0^2 + d0 d1 + d1^2).
-  double q = 0.0, total = 0.0;
-  int ia = 0, ib = 0;
-  const auto skip = [&](const double* cdf, int& i) {
-    while (i < bins && cdf[i + 1] <= q) ++i;
-  };
-  const auto quantile = [&](const double* cdf, int i, double level) {
-    return (i + (level - cdf[i]) / (cdf[i + 1] - cdf[i])) * bin_m;
-  };
-  skip(cdf_a, ia);
-  skip(cdf_b, ib);
-  if (ia >= bins || ib >= bins) return 0.0;
-  // Each piece starts where the last ended: a quantile is carried over, or (where its CDF was passed)
-  // at a node, so one division per piece instead of four, with the same values.
-  double qa = quantile(cdf_a, ia, q), qb = quantile(cdf_b, ib, q);
-  while (ia < bins && ib < bins) {
-    const double end_a = cdf_a[ia + 1], end_b = cdf_b[ib + 1];
-    const double next = std::min(end_a, end_b);
-    const double qa1 = end_a == next ? (ia + 1.0) * bin_m : quantile(cdf_a, ia, next);
-    const double qb1 = end_b == next ? (ib + 1.0) * bin_m : quantile(cdf_b, ib, next);
-    const double d0 = qa - qb, d1 = qa1 - qb1;
-    total += (next - q) * (d0 * d0 + d0 * d1 + d1 * d1) / 3.0;
-    q = next;
-    const int ia_before = ia, ib_before = ib;
-    skip(cdf_a, ia);
-    skip(cdf_b, ib);
-    qa = ia == ia_before ? qa1 : ia * bin_m;  // a passed CDF node is exactly q: the quantile is the node
-    qb = ib == ib_before ? qb1 : ib * bin_m;
-  }
-  return std::sqrt(std::max(0.0, total));
+  QuantileMerge merge(cdf_a, cdf_b, bins, bin_m);
+  while (!merge.done()) merge.step();
+  return merge.distance();
 }
 
 }  // namespace swarm::control

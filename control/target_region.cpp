@@ -80,4 +80,18 @@ double TargetRegion::pointFraction(const PointArray& points_m) {
   return static_cast<double>(inside) / static_cast<double>(n);
 }
 
+double TargetRegion::fractionOfSubcellCounts(const int* counts, int per_cell, Eigen::Index n) const {
+  if (n == 0) return 0.0;
+  const int sub_nx = grid_.nx * per_cell, sub_ny = grid_.ny * per_cell;
+  long long inside = 0;
+  for (int sy = 0; sy < sub_ny; ++sy) {
+    const unsigned char* cells = cells_.data() + static_cast<std::size_t>(sy / per_cell) * static_cast<std::size_t>(grid_.nx);
+    const int* row = counts + static_cast<std::size_t>(sy) * static_cast<std::size_t>(sub_nx);
+    for (int ix = 0; ix < grid_.nx; ++ix)
+      if (cells[ix] != 0)
+        for (int q = 0; q < per_cell; ++q) inside += row[ix * per_cell + q];
+  }
+  return static_cast<double>(inside) / static_cast<double>(n);
+}
+
 }  // namespace swarm::control

@@ -203,7 +203,12 @@ void EvaluationMetrics::sample(const SimulationState& s, const engine::ContactSt
     region_.setTarget(s.p_star);
   }
   const double sw2 = sliced_.distance(s.positions_m);
-  const double region_fraction = region_.pointFraction(s.positions_m);
+  // Counted in sub-cells for the sliced distance, the robots need no second pass for the region.
+  const bool nested = (sliced_.subcellsPerCell() & (sliced_.subcellsPerCell() - 1)) == 0;
+  const double region_fraction =
+      sliced_.lastMethod() == control::SlicedMethod::Cells && nested
+          ? region_.fractionOfSubcellCounts(sliced_.subcellCounts(), sliced_.subcellsPerCell(), s.positions_m.rows())
+          : region_.pointFraction(s.positions_m);
   double l2_reference = s.l2_error;
   if (!(reuse_estimate_ && s.all_counted)) {
     if (s.all_counted && run_kde_ != nullptr && run_kde_->lastCounted() == s.positions_m.rows() &&
@@ -237,6 +242,8 @@ void EvaluationMetrics::writeSummary(JsonObject& summary) const {
       .add("sw2_final_m", last_sw2_)
       .add("sliced_directions", sliced_.directions())
       .add("sliced_bin_width_m", sliced_.binWidth())
+      .add("sliced_method", sliced_.lastMethod() == control::SlicedMethod::Cells ? "cells" : "points")
+      .add("sliced_cells_bound_m", sliced_.cellsBound_m())
       .add("region_mass_fraction", region_.massFraction())
       .add("region_target_mass_final", region_.targetMass())
       .add("region_area_fraction_final", region_.areaFraction())

@@ -128,20 +128,23 @@ TEST(SlicedWasserstein, TwoGaussiansHaveTheClosedForm) {
   // (u . dm)^2 + (s1 - s2)^2, and the mean over evenly spaced directions of (u . dm)^2 is |dm|^2 / 2.
   const Grid grid{240, 240, 12.0, 12.0};
   const double s1 = 0.5, s2 = 0.8;
-  SlicedWasserstein sw(grid, 200000, {16, 4});
-  sw.setTarget(gaussianCells(grid, 7.0, 6.5, s2));
   const PointArray x = gaussianPoints(200000, 5.0, 6.0, s1, 11);
-  const double expected = std::sqrt((4.0 + 0.25) / 2.0 + (s1 - s2) * (s1 - s2));
-  EXPECT_NEAR(sw.distance(x), expected, 0.005 * expected);
-  // Direction by direction too.
-  for (int k = 0; k < sw.directions(); ++k) {
-    const double th = sw.directionAngle(k);
-    const double shift = 2.0 * std::cos(th) + 0.5 * std::sin(th);
-    EXPECT_NEAR(sw.directionalDistance(k), std::sqrt(shift * shift + (s1 - s2) * (s1 - s2)), 0.01) << k;
-  }
-  // Same Gaussian: only the sampling noise and the bins remain.
   const PointArray same = gaussianPoints(200000, 7.0, 6.5, s2, 12);
-  EXPECT_LT(sw.distance(same), 0.01);
+  for (const SlicedMethod method : {SlicedMethod::Points, SlicedMethod::Cells}) {
+    SlicedWasserstein sw(grid, 200000, {16, 4, method});
+    sw.setTarget(gaussianCells(grid, 7.0, 6.5, s2));
+    const double expected = std::sqrt((4.0 + 0.25) / 2.0 + (s1 - s2) * (s1 - s2));
+    EXPECT_NEAR(sw.distance(x), expected, 0.005 * expected);
+    EXPECT_EQ(sw.lastMethod(), method);
+    // Direction by direction too.
+    for (int k = 0; k < sw.directions(); ++k) {
+      const double th = sw.directionAngle(k);
+      const double shift = 2.0 * std::cos(th) + 0.5 * std::sin(th);
+      EXPECT_NEAR(sw.directionalDistance(k), std::sqrt(shift * shift + (s1 - s2) * (s1 - s2)), 0.01) << k;
+    }
+    // Same Gaussian: only the sampling noise and the bins remain.
+    EXPECT_LT(sw.distance(same), 0.01);
+  }
 }
 
 TEST(SlicedWasserstein, ATranslationIsTheTrueW2OverRootTwo) {
@@ -156,9 +159,11 @@ TEST(SlicedWasserstein, ATranslationIsTheTrueW2OverRootTwo) {
       x(i * 64 + j, 0) = 0.75 + (i + 0.5) / (64.0 * 4.0) * 0.25;
       x(i * 64 + j, 1) = (j + 0.5) / 64.0;
     }
-  SlicedWasserstein sw(grid, static_cast<int>(x.rows()));
-  sw.setTarget(p);
-  EXPECT_NEAR(sw.distance(x), 0.75 / std::sqrt(2.0), 2e-3);
+  for (const SlicedMethod method : {SlicedMethod::Points, SlicedMethod::Cells}) {
+    SlicedWasserstein sw(grid, static_cast<int>(x.rows()), {16, 4, method});
+    sw.setTarget(p);
+    EXPECT_NEAR(sw.distance(x), 0.75 / std::sqrt(2.0), 2e-3);
+  }
 }
 
 TEST(SlicedWasserstein, SamplesOfTheTargetTendToZeroAsNGrows) {
@@ -172,7 +177,9 @@ TEST(SlicedWasserstein, SamplesOfTheTargetTendToZeroAsNGrows) {
     for (std::uint64_t seed = 1; seed <= 3; ++seed) sum += sw.distance(samplesOf(grid, p, n, seed));
     mean.push_back(sum / 3.0);
   }
-  // Monte Carlo: ~ N^(-1/2), a factor ~3.2 per decade; the bins add nothing for the target's own samples.
+  // Monte Carlo: ~ N^(-1/2), a factor ~3.2 per decade; the bins add nothing for the target's own
+  // samples, nor do the sub-cells (uniform within a cell, as the target is) that N = 10^6 is counted in.
+  EXPECT_EQ(sw.lastMethod(), SlicedMethod::Cells);
   for (std::size_t i = 1; i < mean.size(); ++i) EXPECT_LT(mean[i], mean[i - 1] / 2.2) << i;
   EXPECT_LT(mean.back(), 1e-3);
 }
@@ -194,6 +201,59 @@ TEST(SlicedWasserstein, AgreesWithTheBruteForceReference) {
   }
 }
 
+// The sub-cells against the exact sort, and against each point counted in its bin: within the
+// bound the method states (and, in practice, far within it).
+TEST(SlicedWasserstein, CellsStayWithinTheirBoundOfPointsAndOfTheExactSort) {
+  const Grid square{32, 32, 1.0, 1.0};
+  const Grid wide{48, 20, 2.0, 1.0};  // non-square cells: a_x != a_y
+  for (const Grid& grid : {square, wide}) {
+    const GridField p = twoBlobs(grid);
+    SlicedWasserstein points(grid, 20000, {8, 4, SlicedMethod::Points});
+    SlicedWasserstein cells(grid, 20000, {8, 4, SlicedMethod::Cells});
+    points.setTarget(p);
+    cells.setTarget(p);
+    const double bound = cells.cellsBound_m();
+    EXPECT_GT(bound, 2.4 * cells.binWidth());
+    EXPECT_LT(bound, 3.2 * cells.binWidth());
+    Rng rng(5);
+    PointArray uniform(20000, 2);
+    for (Eigen::Index i = 0; i < uniform.rows(); ++i)
+      uniform(i, 0) = grid.width_m * rng.uniform(), uniform(i, 1) = grid.height_m * rng.uniform();
+    for (const PointArray& x : {uniform, samplesOf(grid, p, 20000, 6), gaussianPoints(20000, 0.1, 0.9, 0.05, 7)}) {
+      const double by_points = points.distance(x), by_cells = cells.distance(x);
+      EXPECT_LT(std::abs(by_cells - by_points), bound);
+      EXPECT_LT(std::abs(by_cells - by_points), 0.05 * cells.binWidth()) << "in practice far within";
+      EXPECT_NEAR(by_cells, bruteForceSliced(grid, p, x, 8), bound + cells.binWidth());  // (a second each)
+      for (int k = 0; k < 8; ++k)
+        EXPECT_LT(std::abs(cells.directionalDistance(k) - points.directionalDistance(k)), bound) << k;
+    }
+  }
+}
+
+// Points evenly on a lattice four per sub-cell and axis fill the arena uniformly: both methods put them
+// at ~0 from the uniform target (what is left is the rounding of the sub-cells to the fine nodes).
+TEST(SlicedWasserstein, AnEvenLatticeIsAtZeroFromTheUniformTargetByBothMethods) {
+  const Grid grid{32, 32, 1.0, 1.0};
+  constexpr int kSide = 32 * 4 * 4;
+  PointArray x(kSide * kSide, 2);
+  for (int i = 0; i < kSide; ++i)
+    for (int j = 0; j < kSide; ++j) x(i * kSide + j, 0) = (j + 0.5) / kSide, x(i * kSide + j, 1) = (i + 0.5) / kSide;
+  for (const SlicedMethod method : {SlicedMethod::Points, SlicedMethod::Cells}) {
+    SlicedWasserstein sw(grid, kSide * kSide, {16, 4, method});
+    sw.setTarget(GridField::Constant(32, 32, 1.0));
+    EXPECT_LT(sw.distance(x), 0.01 * sw.binWidth()) << (method == SlicedMethod::Cells ? "cells" : "points");
+  }
+}
+
+TEST(SlicedWasserstein, AutoCountsInSubcellsFromTwoPointsPerSubcell) {
+  const Grid grid{64, 64, 1.0, 1.0};  // 256 x 256 sub-cells
+  SlicedWasserstein sw(grid, 1 << 20);
+  EXPECT_EQ(sw.methodFor(1024), SlicedMethod::Points);
+  EXPECT_EQ(sw.methodFor(131071), SlicedMethod::Points);
+  EXPECT_EQ(sw.methodFor(131072), SlicedMethod::Cells);
+  EXPECT_EQ(SlicedWasserstein(grid, 100, {16, 4, SlicedMethod::Cells}).methodFor(10), SlicedMethod::Cells);
+}
+
 TEST(SlicedWasserstein, SameForAnyThreadCountAndAllocatesNothing) {
   const Grid grid{64, 64, 1.0, 1.0};
   const GridField p = twoBlobs(grid);
@@ -201,16 +261,19 @@ TEST(SlicedWasserstein, SameForAnyThreadCountAndAllocatesNothing) {
   SlicedWasserstein sw(grid, 300000);
   sw.setTarget(p);
   test::ThreadCountGuard threads;
-  threads.set(1);
-  const double one = sw.distance(x);
-  threads.set(3);
-  const double three = sw.distance(x);
-  EXPECT_EQ(one, three);
-  EXPECT_EQ(test::countAllocations([&] {
-              sw.setTarget(p);
-              sw.distance(x);
-            }),
-            0u);
+  for (const Eigen::Index n : {Eigen::Index{300000}, Eigen::Index{100000}}) {  // Cells, Points
+    const PointArray some = x.topRows(n);
+    threads.set(1);
+    const double one = sw.distance(some);
+    threads.set(3);
+    const double three = sw.distance(some);
+    EXPECT_EQ(one, three) << n;
+    EXPECT_EQ(test::countAllocations([&] {
+                sw.setTarget(p);
+                sw.distance(some);
+              }),
+              0u);
+  }
 }
 
 TEST(SlicedWasserstein, RefusesABadTarget) {
@@ -245,6 +308,32 @@ TEST(TargetRegion, AFlatBarIsTakenWholeAndItsMassReported) {
   PointArray x(100, 2);
   for (int i = 0; i < 100; ++i) x(i, 0) = i < 48 ? 0.1 : 0.6, x(i, 1) = 0.01 * i;
   EXPECT_DOUBLE_EQ(region.pointFraction(x), 0.48);
+}
+
+// Counted in sub-cells (a power of two per cell), the points are counted in the region's cells
+// exactly: the fraction is the same number, points on and a rounding off cell edges and outside included.
+TEST(TargetRegion, FromSubcellCountsIsThePointFraction) {
+  const Grid grid{48, 20, 2.0, 1.0};
+  const GridField p = twoBlobs(grid);
+  Rng rng(8);
+  PointArray x(100000, 2);
+  for (Eigen::Index i = 0; i < x.rows(); ++i) {
+    const int ix = static_cast<int>(rng.uniform() * grid.nx), iy = static_cast<int>(rng.uniform() * grid.ny);
+    switch (i % 4) {
+      case 0: x.row(i) << ix * grid.dx(), iy * grid.dy(); break;  // on a corner
+      case 1: x.row(i) << std::nextafter(ix * grid.dx(), -1.0), std::nextafter((iy + 1) * grid.dy(), 0.0); break;
+      case 2: x.row(i) << 2.2 * rng.uniform() - 0.1, 1.2 * rng.uniform() - 0.1; break;  // some outside
+      default: x.row(i) << grid.width_m * rng.uniform(), grid.height_m * rng.uniform(); break;
+    }
+  }
+  for (const int per_cell : {1, 2, 4, 8}) {
+    SlicedWasserstein sw(grid, 100000, {8, per_cell, SlicedMethod::Cells});
+    sw.setTarget(p);
+    sw.distance(x);
+    TargetRegion region(grid, 0.5, 100000);
+    region.setTarget(p);
+    EXPECT_EQ(region.fractionOfSubcellCounts(sw.subcellCounts(), per_cell, x.rows()), region.pointFraction(x)) << per_cell;
+  }
 }
 
 TEST(TargetRegion, AgreesWithABruteForceThreshold) {

@@ -13,6 +13,15 @@
 // distance by at most one bin width. Between the nodes both CDFs are linear, so the 1-D transport
 // of the two binned measures is integrated exactly.
 //
+// For N much larger than the grid (method Cells, which Auto picks from two points per sub-cell),
+// the points are counted instead in sub-cells (bins_per_cell per cell and axis) and each sub-cell's
+// count is spread uniformly over it, as the target's cells are: its projection is the same trapezoid
+// for every sub-cell, put at the sub-cell's projected corner rounded to a quarter bin. That costs
+// one count per point plus one per sub-cell and direction, instead of one per point and direction.
+// It moves each point's projected mass by at most a_x |cos th| + a_y sin th + w / 8 (a_x, a_y the
+// sub-cell's sides, w the bin width) before the same binning, so it differs from Points on the same
+// points by at most cellsBound_m() (about 2.5 w on square cells); in the tests, by 1.5% of w at most.
+//
 // For a translation (or any isotropic change), SW2 = W2 / sqrt(2): the mean of (u . z)^2 over the
 // directions is |z|^2 / 2. SW2 <= W2 / sqrt(2) in general.
 #pragma once
@@ -24,10 +33,21 @@
 
 namespace swarm::control {
 
+enum class SlicedMethod {
+  Auto,    // Cells from kSlicedCellsPointsPerSubcell points per sub-cell (then cheaper), else Points
+  Points,  // every point's projection counted in its bin
+  Cells,   // points counted in sub-cells, each spread uniformly over its sub-cell (above)
+};
+
 struct SlicedWassersteinOptions {
   int directions = 16;     // K in [2, 180]; directions avoid the axes (th_k = (k + 1/2) pi / K)
-  int bins_per_cell = 4;   // bin width = min(dx, dy) / bins_per_cell, in [1, 64]
+  int bins_per_cell = 4;   // bin width = min(dx, dy) / bins_per_cell, in [1, 64]; also sub-cells per cell and axis
+  SlicedMethod method = SlicedMethod::Auto;
 };
+
+// Auto counts in sub-cells from this many points per sub-cell: a sub-cell costs about what a point
+// costs (one count per direction) and a point one count more, so Cells is then clearly cheaper.
+inline constexpr double kSlicedCellsPointsPerSubcell = 2.0;
 
 class SlicedWasserstein {
  public:
@@ -45,6 +65,19 @@ class SlicedWasserstein {
   // integer counts, so the result does not depend on the thread count.
   double distance(const PointArray& points_m);
 
+  // The method distance() uses for n points (Points or Cells, never Auto), and that of the last call.
+  SlicedMethod methodFor(Eigen::Index n) const;
+  SlicedMethod lastMethod() const { return last_method_; }
+  // Bound on |distance by Cells - distance by Points| for the same points (m): the largest
+  // a_x |cos th_k| + a_y sin th_k + w / 8 over the directions, plus one bin width.
+  double cellsBound_m() const { return cells_bound_m_; }
+
+  // After a distance() by Cells: the points counted in each sub-cell (row-major, bins_per_cell per
+  // cell and axis; when that is a power of two, x / (dx / bins_per_cell) truncates to the cell that
+  // x / dx does, so the counts nest exactly in TargetRegion's cells).
+  const int* subcellCounts() const { return cell_counts_.data(); }
+  int subcellsPerCell() const { return options_.bins_per_cell; }
+
   // W2 (m) along direction k of the last distance() call.
   double directionalDistance(int k) const { return directional_[static_cast<std::size_t>(k)]; }
   double directionAngle(int k) const;  // th_k (rad)
@@ -57,6 +90,9 @@ class SlicedWasserstein {
 
  private:
   void countProjections(const double* points, Eigen::Index n, int* counts) const;  // adds to counts
+  void pointCdfs(const PointArray& points_m);  // point_cdf_ by Points
+  void cellCdfs(const PointArray& points_m);   // point_cdf_ by Cells
+  void buildCells();
 
   Grid grid_;
   SlicedWassersteinOptions options_;
@@ -71,6 +107,18 @@ class SlicedWasserstein {
   int chunks_ = 1;
   std::vector<int> counts_;                   // chunks x total_bins
   std::vector<double> directional_;
+  SlicedMethod last_method_ = SlicedMethod::Points;
+  // Cells: sub-cells, their counts (per chunk of points), the counts at each direction's fine nodes
+  // (a quarter bin apart; per chunk of sub-cell rows) and the sub-cell trapezoid's CDF at those nodes.
+  int sub_nx_ = 0, sub_ny_ = 0;
+  double cells_bound_m_ = 0.0;
+  std::vector<int> cell_counts_;
+  std::vector<int> fine_offset_, fine_nodes_;  // per direction
+  int total_fine_ = 0;
+  std::vector<int> fine_counts_;
+  std::vector<double> spread_cdf_;         // per direction: the trapezoid's CDF at fine offsets 0 .. taps - 1
+  std::vector<int> spread_offset_, spread_taps_;  // per direction: where its values start, how many (then 1)
+  std::vector<long long> prefix_;   // per direction: prefix sums over its fine nodes (nodes + 1)
 };
 
 }  // namespace swarm::control

@@ -26,6 +26,10 @@ class TargetRegion {
   // Fraction of the points (N x 2, N <= max_points) whose cell is in the region; points outside the
   // arena count in the nearest cell. Parallel over fixed chunks with integer counts.
   double pointFraction(const PointArray& points_m);
+  // The same fraction from n points already counted in sub-cells, per_cell per cell and axis,
+  // row-major (SlicedWasserstein::subcellCounts): equal to pointFraction of those points when
+  // per_cell is a power of two. O(sub-cells), no pass over the points.
+  double fractionOfSubcellCounts(const int* counts, int per_cell, Eigen::Index n) const;
 
   double massFraction() const { return mass_fraction_; }
   double targetMass() const { return target_mass_; }          // p* mass inside the region
