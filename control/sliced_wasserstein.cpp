@@ -34,50 +34,78 @@ void forEachDirection(long long work, int directions, F&& f) {
     for (int k = 0; k < directions; ++k) f(k);
 }
 
-// The 1-D transport of transport1d, one piece at a time: several directions' merges advance in
-// lockstep, so that their chains of dependent loads and divisions overlap. Both quantile functions
-// are linear between the breakpoints {cdf_a[i]} U {cdf_b[j]}: the integral of their squared
-// difference over each piece is (dq / 3)(d0^2 + d0 d1 + d1^2).
-class QuantileMerge {
- public:
-  QuantileMerge() = default;  // done
-  QuantileMerge(const double* cdf_a, const double* cdf_b, int bins, double bin_m)
-      : a_(cdf_a), b_(cdf_b), bins_(bins), bin_m_(bin_m) {
-    while (ia_ < bins_ && a_[ia_ + 1] <= 0.0) ++ia_;  // bins empty from the start
-    while (ib_ < bins_ && b_[ib_ + 1] <= 0.0) ++ib_;
-    if (!done()) qa_ = quantile(a_, ia_, 0.0), qb_ = quantile(b_, ib_, 0.0);
-  }
-  bool done() const { return ia_ >= bins_ || ib_ >= bins_; }
-  // A piece ends where one CDF (or both) reaches its next node; that one's quantile is then its node
-  // (x / x = 1 in the formula), so one division per piece, and the quantiles at the end of a piece
-  // start the next. An empty bin is passed as a piece of length 0.
-  void step() {
-    const double end_a = a_[ia_ + 1], end_b = b_[ib_ + 1];
-    const bool a_ends = end_a <= end_b, b_ends = end_b <= end_a;
-    const double next = a_ends ? end_a : end_b;
-    const double inner = a_ends ? quantile(b_, ib_, next) : quantile(a_, ia_, next);  // unused if both end
-    const double qa1 = a_ends ? (ia_ + 1.0) * bin_m_ : inner;
-    const double qb1 = b_ends ? (ib_ + 1.0) * bin_m_ : inner;
-    const double d0 = qa_ - qb_, d1 = qa1 - qb1;
-    total_ += (next - q_) * (d0 * d0 + d0 * d1 + d1 * d1) / 3.0;
-    q_ = next;
-    ia_ += a_ends ? 1 : 0;
-    ib_ += b_ends ? 1 : 0;
-    qa_ = qa1;
-    qb_ = qb1;
-  }
-  double distance() const { return std::sqrt(std::max(0.0, total_)); }
+// Up to kLanes directions' 1-D transports at once, one per lane of GCC vector types (cloned for
+// AVX2): a lane does exactly the arithmetic of a merge alone, whichever lanes run beside it, and the
+// chains of dependent loads of different lanes overlap. Both quantile functions are linear between
+// the breakpoints {cdf_a[i]} U {cdf_b[j]}: the integral of their squared difference over a piece is
+// (dq / 3)(d0^2 + d0 d1 + d1^2). A piece ends where one CDF (or both) reaches its next node, whose
+// quantile is then the node (x / x = 1 in the formula): one division per piece, and the quantiles at
+// a piece's end start the next. An empty bin is passed as a piece of length 0. bins[l] = 0: unused.
+using Lanes = double __attribute__((vector_size(32)));
+using LaneInts = long long __attribute__((vector_size(32)));
+constexpr int kLaneWidth = 4, kLaneGroups = 4, kLanes = kLaneWidth * kLaneGroups;
 
- private:
-  double quantile(const double* cdf, int i, double level) const {
-    return (i + (level - cdf[i]) / (cdf[i + 1] - cdf[i])) * bin_m_;
+// cdf[l][i[l]] for the live lanes (0 for the others, which read cdf[l][0]).
+inline void gatherLanes(const double* const* cdf, const LaneInts& i, const LaneInts& live, Lanes& out) {
+  out = Lanes{cdf[0][live[0] ? i[0] : 0], cdf[1][live[1] ? i[1] : 0], cdf[2][live[2] ? i[2] : 0],
+              cdf[3][live[3] ? i[3] : 0]};
+}
+
+__attribute__((target_clones("avx2", "default")))
+void transportLanes(const double* const* cdf_a, const double* const* cdf_b, const int* bins, double bin_m,
+                    double* w2_out) {
+  constexpr int G = kLaneGroups;
+  LaneInts ia[G], ib[G], last[G], live[G];
+  Lanes start_a[G], start_b[G], end_a[G], end_b[G], node_a[G], node_b[G], q[G], total[G], qa[G], qb[G];
+  const Lanes w = {bin_m, bin_m, bin_m, bin_m}, zero = {0, 0, 0, 0}, one = {1, 1, 1, 1}, three = {3, 3, 3, 3};
+  for (int g = 0; g < G; ++g) {
+    const double* const* a = cdf_a + kLaneWidth * g;
+    const double* const* b = cdf_b + kLaneWidth * g;
+    const int* n = bins + kLaneWidth * g;
+    for (int l = 0; l < kLaneWidth; ++l) {
+      long long i = 0, j = 0;
+      while (i < n[l] && a[l][i + 1] <= 0.0) ++i;  // bins empty from the start
+      while (j < n[l] && b[l][j + 1] <= 0.0) ++j;
+      ia[g][l] = i, ib[g][l] = j, last[g][l] = n[l];
+      node_a[g][l] = static_cast<double>(i), node_b[g][l] = static_cast<double>(j);
+    }
+    live[g] = (ia[g] < last[g]) & (ib[g] < last[g]);
+    const LaneInts ia1 = ia[g] + 1, ib1 = ib[g] + 1;
+    gatherLanes(a, ia[g], live[g], start_a[g]);
+    gatherLanes(b, ib[g], live[g], start_b[g]);
+    gatherLanes(a, ia1, live[g], end_a[g]);
+    gatherLanes(b, ib1, live[g], end_b[g]);
+    q[g] = zero, total[g] = zero;
+    qa[g] = (node_a[g] + (q[g] - start_a[g]) / (end_a[g] - start_a[g])) * w;
+    qb[g] = (node_b[g] + (q[g] - start_b[g]) / (end_b[g] - start_b[g])) * w;
   }
-  const double* a_ = nullptr;
-  const double* b_ = nullptr;
-  int bins_ = 0, ia_ = 0, ib_ = 0;
-  double bin_m_ = 0.0, q_ = 0.0, qa_ = 0.0, qb_ = 0.0, total_ = 0.0;
-};
-constexpr int kMergesInLockstep = 4;
+  for (;;) {
+    LaneInts any = live[0];
+    for (int g = 1; g < G; ++g) any |= live[g];
+    if ((any[0] | any[1] | any[2] | any[3]) == 0) break;
+    for (int g = 0; g < G; ++g) {
+      const LaneInts a_ends = end_a[g] <= end_b[g], b_ends = end_b[g] <= end_a[g];
+      const Lanes next = a_ends ? end_a[g] : end_b[g];
+      // The other CDF's quantile at next (b's if both end: then unused).
+      const Lanes inner = ((a_ends ? node_b[g] : node_a[g]) + (a_ends ? next - start_b[g] : next - start_a[g]) /
+                                                                  (a_ends ? end_b[g] - start_b[g] : end_a[g] - start_a[g])) * w;
+      const Lanes qa1 = a_ends ? (node_a[g] + one) * w : inner;
+      const Lanes qb1 = b_ends ? (node_b[g] + one) * w : inner;
+      const Lanes d0 = qa[g] - qb[g], d1 = qa1 - qb1;
+      total[g] += live[g] ? (next - q[g]) * (d0 * d0 + d0 * d1 + d1 * d1) / three : zero;
+      q[g] = next, qa[g] = qa1, qb[g] = qb1;
+      ia[g] -= a_ends & live[g], ib[g] -= b_ends & live[g];  // (true is -1)
+      node_a[g] = a_ends ? node_a[g] + one : node_a[g], node_b[g] = b_ends ? node_b[g] + one : node_b[g];
+      start_a[g] = a_ends ? end_a[g] : start_a[g], start_b[g] = b_ends ? end_b[g] : start_b[g];
+      live[g] &= (ia[g] < last[g]) & (ib[g] < last[g]);
+      const LaneInts ia1 = ia[g] + 1, ib1 = ib[g] + 1;
+      gatherLanes(cdf_a + kLaneWidth * g, ia1, live[g], end_a[g]);
+      gatherLanes(cdf_b + kLaneWidth * g, ib1, live[g], end_b[g]);
+    }
+  }
+  for (int g = 0; g < G; ++g)
+    for (int l = 0; l < kLaneWidth; ++l) w2_out[kLaneWidth * g + l] = std::sqrt(std::max(0.0, total[g][l]));
+}
 
 // Counts each point in its sub-cell (blocks: the indices vectorise, the increments do not).
 __attribute__((target_clones("avx2", "default")))
@@ -332,21 +360,21 @@ double SlicedWasserstein::distance(const PointArray& points_m) {
   else
     pointCdfs(points_m);
   const int k_count = options_.directions;
-  const int groups = (k_count + kMergesInLockstep - 1) / kMergesInLockstep;
-  forEachDirection(2LL * total_bins_, groups, [&](int g) {
-    QuantileMerge merges[kMergesInLockstep];
-    const int k0 = g * kMergesInLockstep, count = std::min(kMergesInLockstep, k_count - k0);
-    for (int j = 0; j < count; ++j) {
-      const auto kk = static_cast<std::size_t>(k0 + j);
-      merges[j] = QuantileMerge(point_cdf_.data() + offset_[kk] + k0 + j, target_cdf_.data() + offset_[kk] + k0 + j,
-                                bins_[kk], bin_m_);
+  const int blocks = (k_count + kLanes - 1) / kLanes;
+  forEachDirection(2LL * total_bins_, blocks, [&](int block) {
+    const double* a[kLanes];
+    const double* b[kLanes];
+    int bins[kLanes];
+    double w2[kLanes];
+    for (int l = 0; l < kLanes; ++l) {
+      const int k = std::min(block * kLanes + l, k_count - 1);
+      const auto kk = static_cast<std::size_t>(k);
+      a[l] = point_cdf_.data() + offset_[kk] + k;
+      b[l] = target_cdf_.data() + offset_[kk] + k;
+      bins[l] = block * kLanes + l < k_count ? bins_[kk] : 0;
     }
-    for (bool any = true; any;) {
-      any = false;
-      for (QuantileMerge& merge : merges)
-        if (!merge.done()) merge.step(), any = true;
-    }
-    for (int j = 0; j < count; ++j) directional_[static_cast<std::size_t>(k0 + j)] = merges[j].distance();
+    transportLanes(a, b, bins, bin_m_, w2);
+    for (int l = 0; l < kLanes && block * kLanes + l < k_count; ++l) directional_[static_cast<std::size_t>(block * kLanes + l)] = w2[l];
   });
   double sum_squares = 0.0;
   for (const double w2 : directional_) sum_squares += w2 * w2;
@@ -464,9 +492,14 @@ void SlicedWasserstein::cellCdfs(const PointArray& points_m) {
 }
 
 double SlicedWasserstein::transport1d(const double* cdf_a, const double* cdf_b, int bins, double bin_m) {
-  QuantileMerge merge(cdf_a, cdf_b, bins, bin_m);
-  while (!merge.done()) merge.step();
-  return merge.distance();
+  const double* a[kLanes];
+  const double* b[kLanes];
+  int lane_bins[kLanes] = {bins};  // lane 0 only
+  double w2[kLanes];
+  std::fill(a, a + kLanes, cdf_a);
+  std::fill(b, b + kLanes, cdf_b);
+  transportLanes(a, b, lane_bins, bin_m, w2);
+  return w2[0];
 }
 
 }  // namespace swarm::control
