@@ -254,6 +254,25 @@ TEST(SlicedWasserstein, AutoCountsInSubcellsFromTwoPointsPerSubcell) {
   EXPECT_EQ(SlicedWasserstein(grid, 100, {16, 4, SlicedMethod::Cells}).methodFor(10), SlicedMethod::Cells);
 }
 
+// The directions of K = 16 are every third of K = 48 (th = (k + 1/2) pi / K), computed there beside
+// other directions (16 at a time): each direction's distance is its own.
+TEST(SlicedWasserstein, ADirectionsDistanceDoesNotDependOnTheDirectionsBesideIt) {
+  const Grid grid{64, 64, 1.0, 1.0};
+  const GridField p = twoBlobs(grid);
+  const PointArray x = gaussianPoints(5000, 0.4, 0.6, 0.1, 9);
+  for (const SlicedMethod method : {SlicedMethod::Points, SlicedMethod::Cells}) {
+    SlicedWasserstein few(grid, 5000, {16, 4, method}), many(grid, 5000, {48, 4, method});
+    few.setTarget(p);
+    many.setTarget(p);
+    few.distance(x);
+    many.distance(x);
+    for (int k = 0; k < 16; ++k) {
+      ASSERT_NEAR(many.directionAngle(3 * k + 1), few.directionAngle(k), 1e-15);
+      EXPECT_NEAR(many.directionalDistance(3 * k + 1), few.directionalDistance(k), 1e-9 * few.directionalDistance(k)) << k;
+    }
+  }
+}
+
 TEST(SlicedWasserstein, SameForAnyThreadCountAndAllocatesNothing) {
   const Grid grid{64, 64, 1.0, 1.0};
   const GridField p = twoBlobs(grid);
