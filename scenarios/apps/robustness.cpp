@@ -1,5 +1,6 @@
 // robustness: one scenario across physics settings (ideal point robots; Box2D discs at three
-// radii of increasing area fraction; optionally each without noise) and controllers, x K seeds, on
+// radii of increasing area fraction, each on the target as given and on the target capped at the
+// packing limit; optionally each without noise) and controllers, x K seeds, on
 // the sweep machinery. Answers "how much do collisions cost this controller?" and "feedback vs the
 // alternative, ideal vs box2d" with DIR/report.csv, DIR/report.md and DIR/compare.png.
 // See docs/sweeps.md.
@@ -15,6 +16,7 @@
 #include <toml++/toml.h>
 
 #include <chrono>
+#include <iterator>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -65,12 +67,16 @@ std::vector<b::ToolOption> toolOptions(Options& o) {
   options.push_back(controllers);
   options.push_back(b::textOption("out", "DIR", "output directory (default out/robustness_<scenario>)", o.out_dir));
   options.push_back(b::integerOption("jobs", "runs at once (default: all cores)", o.jobs, 1, 4096));
-  options.push_back(b::setOption(o.sets, {"plant", "radius", "seed", "out", "quiet", "config", "duration", "controller"},
+  options.push_back(b::setOption(o.sets,
+                                 {"plant", "radius", "seed", "out", "quiet", "config", "duration", "controller",
+                                  "feasible-target"},
                                  [](const std::string& key) {
                                    return std::string("set by robustness itself") +
                                           (key == "duration" ? " (use --duration)"
                                            : key == "seed"   ? " (use --seeds K: seeds 1..K)"
-                                           : key == "controller" ? " (use --controllers)" : "");
+                                           : key == "controller" ? " (use --controllers)"
+                                           : key == "feasible-target" ? " (every radius runs with the target as given and capped)"
+                                                                      : "");
                                  }));
   return options;
 }
@@ -78,7 +84,8 @@ std::vector<b::ToolOption> toolOptions(Options& o) {
 std::string usage(const std::vector<b::ToolOption>& options) {
   return "usage: robustness [options]\n\n"
          "Runs the scenario as: ideal point robots, and Box2D discs at three radii (area fractions about\n"
-         "8%, 32%, 46% whatever N and the arena), each with K seeds (default 3); --no-noise adds each of\n"
+         "8%, 32%, 46% whatever N and the arena), each radius on the target as given and on the target capped\n"
+         "at the packing limit (--feasible-target: settings ..._capped), each with K seeds (default 3); --no-noise adds each of\n"
          "those with sigma = 0 (which also removes the controller's sigma term); --controllers runs every\n"
          "setting with each controller. --set is passed to every run.\n"
          "Writes DIR/report.csv, DIR/report.md, DIR/compare.png and the runs in DIR/runs/. Finished runs are\n"
@@ -115,6 +122,8 @@ ScenarioFacts queryScenario(const std::string& exe, const std::string& scenario,
 struct Setting {
   std::string name, physics, controller;
   double radius_m = 0, area_fraction = 0, sigma = 0;
+  bool capped_target = false;  // --feasible-target: the target capped at the packing limit
+  int curve_color = 0;         // palette index of its curve: a radius and its capped twin share one
   std::vector<b::Assignment> varied;
 };
 
@@ -126,6 +135,7 @@ std::vector<Setting> buildSettings(const ScenarioFacts& facts, const Options& op
   if (controllers.empty()) controllers.push_back("");
   const double r1 = 0.005 * std::sqrt(1024.0 * facts.area_m2 / facts.robots);
   std::vector<Setting> settings;
+  int color = 0;
   for (const std::string& controller : controllers)
     for (const bool quiet_noise : {false, true}) {
       if (quiet_noise && !opt.no_noise) break;
@@ -146,6 +156,7 @@ std::vector<Setting> buildSettings(const ScenarioFacts& facts, const Options& op
       ideal.name = "ideal";
       ideal.physics = "ideal";
       ideal.varied = {{"physics", "ideal"}};
+      ideal.curve_color = color++;
       finish(ideal);
       for (const double m : kRadiusMultipliers) {
         Setting s;
@@ -154,6 +165,12 @@ std::vector<Setting> buildSettings(const ScenarioFacts& facts, const Options& op
         s.area_fraction = facts.robots * std::numbers::pi * s.radius_m * s.radius_m / facts.area_m2;
         s.name = "box2d_r=" + b::formatNumber(s.radius_m);
         s.varied = {{"physics", "box2d"}, {"radius", b::formatNumber(s.radius_m)}};
+        s.curve_color = color++;
+        finish(s);
+        // The same discs on a reachable target: the denser radii's targets ask for more than packing allows.
+        s.name += "_capped";
+        s.capped_target = true;
+        s.varied.emplace_back("feasible-target", "true");
         finish(s);
       }
     }
@@ -185,7 +202,8 @@ const std::vector<std::string> kStats = {"final_l2",    "time_to_2x_plateau", "p
 struct SettingStats {
   const Setting* setting = nullptr;
   int ok = 0;
-  double required_area_fraction = std::nan("");  // of the target (summary.json's packing), first run
+  double required_area_fraction = std::nan("");  // of the target as given (summary.json's packing), first run
+  bool capped = false;                           // the cap lowered the target (summary.json's packing), first run
   std::string version;                           // of the runs' executable
   bool never_falls = false;                      // every run within 2x its plateau from t = 0 (jammed)
   std::map<std::string, std::pair<double, double>> mean_std;  // per kStats entry
@@ -202,7 +220,10 @@ SettingStats aggregate(const Setting& s, const std::vector<b::RunSpec>& runs, co
     const auto& f = figures[i];
     ++stats.ok;
     curves.push_back(&f);
-    if (!std::isfinite(stats.required_area_fraction)) stats.required_area_fraction = f.summary.required_area_fraction;
+    if (!std::isfinite(stats.required_area_fraction)) {
+      stats.required_area_fraction = f.summary.required_area_fraction;
+      stats.capped = f.summary.capped;
+    }
     if (stats.version.empty()) stats.version = f.summary.version;
     v["final_l2"].push_back(f.summary.l2_error_final);
     v["time_to_2x_plateau"].push_back(f.time_to_2x);
@@ -221,7 +242,18 @@ SettingStats aggregate(const Setting& s, const std::vector<b::RunSpec>& runs, co
     std::size_t rows = curves[0]->t.size();
     for (const auto* c : curves) rows = std::min(rows, c->t.size());
     swarm::render::PlotSeries& p = stats.curve;
-    p.label = s.name + " (" + (s.radius_m > 0 ? swarm::formatWith("%.0f%%", 100 * s.area_fraction) : std::string("points")) + ")";
+    p.label = s.name + " (" + (s.radius_m > 0 ? swarm::formatWith("%.0f%%", 100 * s.area_fraction) : std::string("points")) +
+              (s.capped_target ? ", target capped)" : ")");
+    // A radius and its capped twin: one colour and marker, solid and dashed (told apart in grey too).
+    constexpr swarm::render::MarkerShape kShapes[] = {
+        swarm::render::MarkerShape::Circle, swarm::render::MarkerShape::Square, swarm::render::MarkerShape::TriangleUp,
+        swarm::render::MarkerShape::Diamond, swarm::render::MarkerShape::TriangleDown};
+    p.has_color = true;
+    p.color = swarm::render::paletteColor(static_cast<std::size_t>(s.curve_color));
+    p.has_style = true;
+    p.dash_px = s.capped_target ? 14.0f : 0.0f;  // 5 x 2.5 line widths at the default 1280 x 720
+    p.gap_px = s.capped_target ? 7.0f : 0.0f;
+    p.marker = kShapes[static_cast<std::size_t>(s.curve_color) % std::size(kShapes)];
     for (std::size_t i = 0; i < rows; ++i) {
       double sum = 0, lo = INFINITY, hi = -INFINITY;
       for (const auto* c : curves) sum += c->l2_error[i], lo = std::min(lo, c->l2_error[i]), hi = std::max(hi, c->l2_error[i]);
@@ -241,23 +273,26 @@ std::string shown(double v, const char* format = "%.4g") { return std::isfinite(
 // Packing (control/packing.hpp): discs cannot be denser than the hexagonal limit pi / (2 sqrt 3).
 constexpr double kPackingLimit = 0.9069;
 
-// The target's required area fraction for this setting's discs (NaN for points or unknown).
+// The area fraction the target as given asks for with this setting's discs (NaN for points or unknown).
 double requiredFraction(const SettingStats& stats) {
   return stats.setting->radius_m > 0 ? stats.required_area_fraction : std::nan("");
 }
+// Whether the target the runs chase is reachable: as given, if it needs no more than packing allows;
+// capped, always (its peak is lowered to the limit where it asked for more).
 std::string feasibility(const SettingStats& stats) {
   const double f = requiredFraction(stats);
-  return !std::isfinite(f) ? "" : f <= kPackingLimit ? "yes" : "no";
+  return !std::isfinite(f) ? "" : f <= kPackingLimit || stats.setting->capped_target ? "yes" : "no";
 }
+std::string targetKind(const Setting& s) { return s.capped_target ? "capped" : "given"; }
 
 std::string reportCsv(const std::vector<SettingStats>& all, int seeds) {
-  std::string csv = "setting,physics,radius_m,area_fraction,sigma,required_area_fraction,feasible,seeds_ok,seeds";
+  std::string csv = "setting,physics,radius_m,area_fraction,sigma,target,required_area_fraction,feasible,seeds_ok,seeds";
   for (const auto& s : kStats) csv += "," + s + "_mean," + s + "_std";
   csv += "\n";
   for (const auto& stats : all) {
     const Setting& s = *stats.setting;
     csv += b::csvField(s.name) + "," + s.physics + "," + (s.radius_m > 0 ? b::formatNumber(s.radius_m) : "") + "," +
-           b::formatNumber(s.area_fraction) + "," + b::formatNumber(s.sigma) + "," +
+           b::formatNumber(s.area_fraction) + "," + b::formatNumber(s.sigma) + "," + targetKind(s) + "," +
            b::formatNumber(requiredFraction(stats)) + "," + feasibility(stats) + "," + std::to_string(stats.ok) + "," +
            std::to_string(seeds);
     for (const auto& key : kStats) {
@@ -289,6 +324,8 @@ std::string settingsTitle(const std::vector<SettingStats>& all) {
   };
   std::string title = join(physics, " vs ");
   if (!radii.empty()) title += " at r = " + join(radii, ", ") + " m";
+  if (std::any_of(all.begin(), all.end(), [](const SettingStats& s) { return s.setting->capped_target; }))
+    title += ", targets as given and capped";
   title += "; sigma " + join(sigmas, " and ") + " m^2/s";
   if (!controllers.empty()) title += "; controllers " + join(controllers, ", ");
   return title;
@@ -307,20 +344,26 @@ std::string reportMarkdown(const std::vector<SettingStats>& all, const std::stri
       " seeds per setting, mean ± std across seeds (sample std).\n\n"
       "Overrides and duration: " + (overrides.empty() ? std::string("none (the scenario's defaults)") : overrides) +
       ". swarmfield " + (version.empty() ? std::string("version unknown (no run finished)") : version) + ".\n\n"
-      "| setting | controller | physics | radius [m] | area fraction | sigma [m^2/s] | target needs | seeds ok | final L2 | "
-      "t to 2x plateau [s] | plateau L2 | mean contacts | max overlap [m] | max overlap / radius | limited fraction |\n"
-      "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+      "| setting | controller | physics | radius [m] | area fraction | sigma [m^2/s] | target | target needs | seeds ok | "
+      "final L2 | t to 2x plateau [s] | plateau L2 | mean contacts | max overlap [m] | max overlap / radius | "
+      "limited fraction |\n"
+      "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
   bool any_infeasible = false;
   for (const auto& stats : all) {
     const Setting& s = *stats.setting;
     const double required = requiredFraction(stats);
-    const bool infeasible = std::isfinite(required) && required > kPackingLimit;
-    any_infeasible = any_infeasible || infeasible;
+    const bool too_dense = std::isfinite(required) && required > kPackingLimit;
+    any_infeasible = any_infeasible || too_dense;
+    std::string needs = "-";
+    if (std::isfinite(required) && !s.capped_target)
+      needs = shown(required, "%.3g") + (too_dense ? " **infeasible**" : "");
+    else if (std::isfinite(required))  // the runs say whether the cap lowered their target
+      needs = stats.capped ? shown(kPackingLimit, "%.3g") + " (capped from " + shown(required, "%.3g") + ")"
+                           : shown(required, "%.3g") + " (unchanged: feasible)";
     md += "| " + s.name + " | " + (s.controller.empty() ? "(scenario's)" : s.controller) + " | " + s.physics + " | " +
           (s.radius_m > 0 ? shown(s.radius_m) : "point") + " | " + shown(100 * s.area_fraction, "%.1f%%") + " | " +
-          shown(s.sigma) + " | " +
-          (std::isfinite(required) ? shown(required, "%.3g") + (infeasible ? " **infeasible**" : "") : std::string("-")) +
-          " | " + std::to_string(stats.ok) + "/" + std::to_string(seeds);
+          shown(s.sigma) + " | " + (s.radius_m > 0 ? (s.capped_target ? "**capped**" : "as given") : "as given") + " | " +
+          needs + " | " + std::to_string(stats.ok) + "/" + std::to_string(seeds);
     for (const auto& key : kStats) {
       const auto [mean, sd] = stats.mean_std.at(key);
       if (key == "time_to_2x_plateau" && stats.never_falls) {
@@ -334,7 +377,9 @@ std::string reportMarkdown(const std::vector<SettingStats>& all, const std::stri
   }
   if (any_infeasible)
     md += "\n**Infeasible** rows ask for more than the packing limit 0.9069 (hexagonal discs) at the target's peak: "
-          "they measure an unreachable target, not only the cost of collisions (`--set feasible-target=true` caps it).\n";
+          "they measure an unreachable target, not only the cost of collisions. The `_capped` row of each radius runs "
+          "the same discs on the target capped at the limit (`--feasible-target`), which they can reach: there the "
+          "error is the cost of collisions (its final L2 and plateau are against the capped target).\n";
   md +=
       "\nColumns:\n\n"
       "- **setting**, **physics**, **radius**, **area fraction**, **sigma**: the physics setting. `ideal` is the paper's "
@@ -343,10 +388,14 @@ std::string reportMarkdown(const std::vector<SettingStats>& all, const std::stri
       "ending in `_sigma=0` (from `--no-noise`) set sigma = 0, which removes the actuator noise *and* the controller's "
       "own sigma term (the -grad(sigma p_hat) part of the field), so they show the deterministic law, not just a quieter robot.\n"
       "- **controller**: the law of the runs (`--controllers`; otherwise the scenario's own).\n"
+      "- **target**: `as given` is the scenario's target; `capped` (settings `..._capped`, one per radius) is that "
+      "target capped at the packing limit and refilled elsewhere (`--feasible-target`), so that the discs can reach it.\n"
       "- **target needs**: the disc area fraction the target's peak asks for with these discs (summary.json "
-      "`packing.required_area_fraction`); above the packing limit 0.9069 the target cannot be reached.\n"
+      "`packing.required_area_fraction`); above the packing limit 0.9069 the target cannot be reached. For a "
+      "`capped` row, what the capped target asks for (the limit) and what the target as given asked for.\n"
       "- **seeds ok**: runs that finished (failed or interrupted runs are left out of the statistics).\n"
-      "- **final L2**: `l2_error_final` of summary.json, ||p_hat - p*||_L2 at the end of the run.\n"
+      "- **final L2**: `l2_error_final` of summary.json, ||p_hat - p*||_L2 at the end of the run (p* the target the "
+      "run chased: capped in `capped` rows).\n"
       "- **t to 2x plateau**: the first sample time at which l2_error <= 2 x plateau, i.e. how fast the swarm gets "
       "close to where it settles (`never` if no run got there; `jammed` if every run was already within 2x at t = 0, "
       "i.e. the error never fell).\n"

@@ -39,6 +39,7 @@ std::optional<Summary> parseSummary(const std::string& json_text) {
   number("realtime_factor", &s.realtime_factor);
   number("simulated_seconds", &s.simulated_seconds);
   if (const auto required = jsonNumber(*document, "required_area_fraction")) s.required_area_fraction = *required;
+  if (const auto capped = scalars.find("packing.capped"); capped != scalars.end()) s.capped = capped->second == "true";
   const auto unquoted = [](const std::string& text) {  // readJsonScalars keeps a string's leading '"'
     return !text.empty() && text.front() == '"' ? text.substr(1) : text;
   };

@@ -94,7 +94,7 @@ TEST(BatchSummary, ParsesTheFiguresAndRejectsTruncatedFiles) {
   const std::string json =
       "{\n  \"scenario\": \"transport\",\n  \"interrupted\": false,\n  \"l2_error_initial\": 1.5,\n"
       "  \"l2_error_final\": 0.25,\n  \"wall_seconds\": 2e-1,\n  \"realtime_factor\": 12,\n"
-      "  \"version\": \"0.1.0\",\n  \"git_commit\": \"abc123\",\n  \"packing\": {\"required_area_fraction\": 2.44},\n"
+      "  \"version\": \"0.1.0\",\n  \"git_commit\": \"abc123\",\n  \"packing\": {\"required_area_fraction\": 2.44, \"capped\": true},\n"
       "  \"profile\": {\"kde\": 0.1, \"total\": 0.2},\n  \"warnings\": [\"a \\\"quoted\\\" b\"],\n"
       "  \"parameters\": {\"alpha\": 0.03, \"nested\": {\"x\": [1, 2, {}]}}\n}\n";
   const auto s = b::parseSummary(json);
@@ -105,6 +105,7 @@ TEST(BatchSummary, ParsesTheFiguresAndRejectsTruncatedFiles) {
   EXPECT_DOUBLE_EQ(s->wall_seconds, 0.2);
   EXPECT_DOUBLE_EQ(s->realtime_factor, 12);
   EXPECT_DOUBLE_EQ(s->required_area_fraction, 2.44);
+  EXPECT_TRUE(s->capped);
   EXPECT_EQ(s->version, "0.1.0 (git abc123)");
   EXPECT_FALSE(b::parseSummary(json.substr(0, json.size() / 2)).has_value());
   EXPECT_FALSE(b::parseSummary("{\"l2_error_initial\": 1, \"l2_error_final\": 1}").has_value());  // no interrupted
@@ -112,6 +113,7 @@ TEST(BatchSummary, ParsesTheFiguresAndRejectsTruncatedFiles) {
   ASSERT_TRUE(interrupted.has_value());
   EXPECT_TRUE(interrupted->interrupted);
   EXPECT_TRUE(std::isnan(interrupted->l2_error_final));
+  EXPECT_FALSE(interrupted->capped);  // no packing object
   EXPECT_FALSE(b::parseSummary("").has_value());
 }
 

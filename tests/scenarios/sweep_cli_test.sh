@@ -128,31 +128,50 @@ else
   echo "skip: MPI path (no mpirun or sweep built without MPI)"
 fi
 
-# 8. robustness: 4 settings x 2 seeds; the report's numbers are the runs' own.
+# 8. robustness: 7 settings (ideal, 3 radii, each radius again on the capped target) x 2 seeds; the
+#    report's numbers are the runs' own.
 err=$("$bin/robustness" --seeds 2 --duration 0.4 --set robots=64 --out "$work/r" 2>&1); rc=$?
-[[ $rc -eq 0 && "$err" == *"8 runs: 8 ran"* ]] && ok "robustness: $err" || fail "robustness rc=$rc: $err"
+[[ $rc -eq 0 && "$err" == *"14 runs: 14 ran"* ]] && ok "robustness: $err" || fail "robustness rc=$rc: $err"
 rep="$work/r/report.csv"
-[[ "$(head -1 "$rep")" == "setting,physics,radius_m,area_fraction,sigma,required_area_fraction,feasible,seeds_ok,seeds,final_l2_mean,final_l2_std,time_to_2x_plateau_mean,time_to_2x_plateau_std,plateau_mean,plateau_std,mean_contacts_mean,mean_contacts_std,max_overlap_mean,max_overlap_std,max_overlap_over_radius_mean,max_overlap_over_radius_std,mean_limited_fraction_mean,mean_limited_fraction_std" ]] \
+[[ "$(head -1 "$rep")" == "setting,physics,radius_m,area_fraction,sigma,target,required_area_fraction,feasible,seeds_ok,seeds,final_l2_mean,final_l2_std,time_to_2x_plateau_mean,time_to_2x_plateau_std,plateau_mean,plateau_std,mean_contacts_mean,mean_contacts_std,max_overlap_mean,max_overlap_std,max_overlap_over_radius_mean,max_overlap_over_radius_std,mean_limited_fraction_mean,mean_limited_fraction_std" ]] \
   && ok "report.csv header" || fail "report.csv header: $(head -1 "$rep")"
 settings=$(tail -n +2 "$rep" | cut -d, -f1 | tr '\n' ' ')
-[[ "$settings" == "ideal box2d_r=0.02 box2d_r=0.04 box2d_r=0.048 " ]] && ok "settings: $settings" || fail "settings: $settings"
+[[ "$settings" == "ideal box2d_r=0.02 box2d_r=0.02_capped box2d_r=0.04 box2d_r=0.04_capped box2d_r=0.048 box2d_r=0.048_capped " ]] \
+  && ok "settings: $settings" || fail "settings: $settings"
 # area fraction N pi r^2 / A for r = 0.02 at N = 64: 0.0804
-awk -F, '$1 == "box2d_r=0.02" { exit !($4 > 0.0803 && $4 < 0.0806 && $8 == 2) }' "$rep" || fail "area fraction / seeds_ok: $(grep box2d_r=0.02, "$rep")"
-for setting in "ideal:physics=ideal" "box2d_r=0.04:physics=box2d_radius=0.04"; do
+awk -F, '$1 == "box2d_r=0.02" { exit !($4 > 0.0803 && $4 < 0.0806 && $9 == 2) }' "$rep" || fail "area fraction / seeds_ok: $(grep box2d_r=0.02, "$rep")"
+for setting in "ideal:physics=ideal" "box2d_r=0.04:physics=box2d_radius=0.04" \
+               "box2d_r=0.04_capped:physics=box2d_radius=0.04_feasible_target=true"; do
   name=${setting%%:*} dir=${setting#*:}
   mean=$(for s in 1 2; do grep -o '"l2_error_final": [^,]*' "$work/r/runs/${dir}_seed=$s/summary.json"; done |
          awk '{ sum += $2 } END { printf "%.9g", sum / NR }')
-  got=$(awk -F, -v n="$name" '$1 == n { printf "%.9g", $10 }' "$rep")
+  got=$(awk -F, -v n="$name" '$1 == n { printf "%.9g", $11 }' "$rep")
   [[ -n "$mean" && "$mean" == "$got" ]] && ok "$name final_l2_mean = mean of its summaries ($got)" || fail "$name final_l2_mean $got != $mean"
 done
-[[ -s "$work/r/compare.png" && $(grep -c '^| box2d' "$work/r/report.md") -eq 3 ]] && ok "report.md and compare.png" || fail "report.md / compare.png"
+[[ -s "$work/r/compare.png" && $(grep -c '^| box2d' "$work/r/report.md") -eq 6 ]] && ok "report.md and compare.png" || fail "report.md / compare.png"
+# Every radius has its capped twin: labelled in report.csv and report.md, its runs on the capped
+# target (--feasible-target, summary.json packing.capped where the target asks for too much), reachable.
+for r in 0.02 0.04 0.048; do
+  awk -F, -v n="box2d_r=${r}_capped" -v r="$r" '$1 == n { found = 1; exit !($2 == "box2d" && $3 == r && $6 == "capped" && $8 == "yes") }
+      END { exit !found }' "$rep" && ok "capped row for r = $r" || fail "capped row for r = $r: $(grep "box2d_r=${r}_capped," "$rep")"
+  awk -F, -v n="box2d_r=$r" '$1 == n { found = 1; exit !($6 == "given") } END { exit !found }' "$rep" || fail "row r = $r is not labelled 'given'"
+  grep -q "^| box2d_r=${r}_capped | .* | \*\*capped\*\* | " "$work/r/report.md" || fail "report.md: no capped row for r = $r"
+  grep -qx 'feasible-target=true' "$work/r/runs/physics=box2d_radius=${r}_feasible_target=true_seed=1/command.txt" ||
+    fail "the capped runs of r = $r were not given feasible-target=true"
+done
+grep -q '"capped": true' "$work/r/runs/physics=box2d_radius=0.048_feasible_target=true_seed=1/summary.json" &&
+  ok "the densest capped run capped its target" || fail "r = 0.048 capped run: packing.capped is not true"
+grep -q 'box2d_r=0.04_capped (32%, target capped)' "$work/r/compare.svg" && ok "compare.svg legend names the capped curve" ||
+  fail "compare.svg legend: no capped entry"
 # The report says what ran: the overrides, the duration and the version; feasibility per Box2D row.
 grep -q 'Overrides and duration: `robots=64`, `duration=0.4`. swarmfield [0-9]' "$work/r/report.md" && ok "report.md records the overrides and the version" || fail "report.md overrides: $(grep Overrides "$work/r/report.md")"
-awk -F, 'NR > 1 && $2 == "box2d" && !($7 == "yes" || $7 == "no") { bad = 1 } END { exit bad }' "$rep" && ok "feasibility on every box2d row" || fail "feasibility column"
+awk -F, 'NR > 1 && $2 == "box2d" && !($8 == "yes" || $8 == "no") { bad = 1 } END { exit bad }' "$rep" && ok "feasibility on every box2d row" || fail "feasibility column"
 err=$("$bin/robustness" --seeds 2 --duration 0.4 --set robots=64 --out "$work/r" 2>&1); rc=$?
-[[ $rc -eq 0 && "$err" == *"0 ran, 8 already done"* ]] && ok "robustness restart runs nothing" || fail "robustness restart: $err"
+[[ $rc -eq 0 && "$err" == *"0 ran, 14 already done"* ]] && ok "robustness restart runs nothing" || fail "robustness restart: $err"
 err=$("$bin/robustness" --set radius=0.1 2>&1); rc=$?
 [[ $rc -eq 2 && "$err" == *"set by robustness"* ]] && ok "robustness --set radius refused" || fail "robustness --set radius rc=$rc: $err"
+err=$("$bin/robustness" --set feasible-target=true 2>&1); rc=$?
+[[ $rc -eq 2 && "$err" == *"set by robustness"* ]] && ok "robustness --set feasible-target refused" || fail "robustness --set feasible-target rc=$rc: $err"
 
 [[ $failures -eq 0 ]] && echo "all sweep/robustness CLI checks passed" || echo "$failures failure(s)"
 exit $((failures > 0))

@@ -86,6 +86,7 @@ struct Summary {
          simulated_seconds = 0;
   // packing.required_area_fraction: the disc area fraction p*'s peak asks for (NaN if absent).
   double required_area_fraction = std::numeric_limits<double>::quiet_NaN();
+  bool capped = false;   // packing.capped: --feasible-target lowered the target's peak to the limit
   std::string version;  // "version (git commit)" of the run's executable ("" if absent)
 };
 // Null if the file is absent or does not parse (a truncated or foreign file).
