@@ -119,6 +119,20 @@ float contactPenetration(b2Contact& contact) {
   return deepest;
 }
 
+void copyBodiesOut(const std::vector<b2Body*>& bodies, const InternalFrame& frame, PointArray& positions_m,
+                   PointArray& velocities_m_per_s) {
+  const double inv_scale = 1.0 / frame.scale;
+  const Vec2& centre_m = frame.centre_m;
+  for (std::size_t i = 0; i < bodies.size(); ++i) {
+    const b2Vec2& p = bodies[i]->GetPosition();
+    const b2Vec2& v = bodies[i]->GetLinearVelocity();
+    positions_m(i, 0) = centre_m.x() + p.x * inv_scale;
+    positions_m(i, 1) = centre_m.y() + p.y * inv_scale;
+    velocities_m_per_s(i, 0) = v.x * inv_scale;
+    velocities_m_per_s(i, 1) = v.y * inv_scale;
+  }
+}
+
 // A pass over every contact with its world manifold: once a control period, not once a substep
 // (it was ~3% of a period at N = 1,024 when done after every step).
 ContactStats gatherContacts(b2World& world, const InternalFrame& frame) {

@@ -8,6 +8,7 @@
 #include <box2d/box2d.h>
 
 #include <cstdint>
+#include <vector>
 
 namespace swarm::engine::detail {
 
@@ -47,6 +48,10 @@ void setRobotMass(b2Body* b, const RobotBody& body, const InternalFrame& frame, 
 
 // The deepest overlap over a touching contact's manifold points, in Box2D units (>= 0).
 float contactPenetration(b2Contact& contact);
+
+// Positions (m, world frame) and velocities (m/s) of bodies, one row each.
+void copyBodiesOut(const std::vector<b2Body*>& bodies, const InternalFrame& frame, PointArray& positions_m,
+                   PointArray& velocities_m_per_s);
 
 // Touching contacts of `world` and the deepest overlap among them, in metres.
 ContactStats gatherContacts(b2World& world, const InternalFrame& frame);

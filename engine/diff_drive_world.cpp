@@ -115,7 +115,6 @@ struct DiffDriveWorld::Impl {
         wheels(w),
         frame(d),
         scale(frame.scale),
-        centre_m(frame.centre_m),
         world(b2Vec2(0.0f, 0.0f)),
         rng(seed) {}
 
@@ -125,7 +124,6 @@ struct DiffDriveWorld::Impl {
   WheelModel wheels;
   detail::InternalFrame frame;
   double scale;  // Box2D units per metre
-  Vec2 centre_m;
   b2World world;
   std::vector<b2Body*> robots;
   std::vector<double> noise_std_m_per_s;  // per wheel, per robot
@@ -143,14 +141,8 @@ struct DiffDriveWorld::Impl {
 };
 
 void DiffDriveWorld::Impl::copyOut() {
-  const double inv_scale = 1.0 / scale;
+  detail::copyBodiesOut(robots, frame, positions_m, velocities_m_per_s);
   for (std::size_t i = 0; i < robots.size(); ++i) {
-    const b2Vec2& p = robots[i]->GetPosition();
-    const b2Vec2& v = robots[i]->GetLinearVelocity();
-    positions_m(i, 0) = centre_m.x() + p.x * inv_scale;
-    positions_m(i, 1) = centre_m.y() + p.y * inv_scale;
-    velocities_m_per_s(i, 0) = v.x * inv_scale;
-    velocities_m_per_s(i, 1) = v.y * inv_scale;
     const b2Rot& q = robots[i]->GetTransform().q;
     heading_directions(i, 0) = q.c;
     heading_directions(i, 1) = q.s;

@@ -64,16 +64,7 @@ void World::Impl::buildRobots(const PointArray& initial_positions_m) {
 }
 
 void World::Impl::copyOut() {
-  const double inv_scale = 1.0 / scale;
-  const Vec2& centre_m = frame.centre_m;
-  for (std::size_t i = 0; i < robots.size(); ++i) {
-    const b2Vec2& p = robots[i]->GetPosition();
-    const b2Vec2& v = robots[i]->GetLinearVelocity();
-    positions_m(i, 0) = centre_m.x() + p.x * inv_scale;
-    positions_m(i, 1) = centre_m.y() + p.y * inv_scale;
-    velocities_m_per_s(i, 0) = v.x * inv_scale;
-    velocities_m_per_s(i, 1) = v.y * inv_scale;
-  }
+  detail::copyBodiesOut(robots, frame, positions_m, velocities_m_per_s);
   contacts_stale = true;
 }
 

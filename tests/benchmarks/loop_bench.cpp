@@ -502,6 +502,27 @@ BENCHMARK(BM_SimulationVsReplayBox2d)
     ->UseRealTime()
     ->Iterations(1);
 
+// Times the benchmark's periods of a simulation past its first 50 (the swarm's first spreading):
+// wall seconds, and the stage profile accumulated over the timed periods only.
+struct TimedPeriods {
+  double wall_s = 0.0, periods = 0.0;
+  scenario::StageProfile before, after;
+  double perPeriodMs(double scenario::StageProfile::*stage) const {
+    return 1e3 * (after.*stage - before.*stage) / periods;
+  }
+};
+TimedPeriods timeWarmedPeriods(benchmark::State& state, scenario::Simulation& simulation) {
+  for (int k = 0; k < 50; ++k) simulation.advance();
+  TimedPeriods t;
+  t.before = simulation.profile();
+  const auto t0 = Clock::now();
+  for (auto _ : state) simulation.advance();
+  t.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  t.after = simulation.profile();
+  t.periods = static_cast<double>(state.iterations());
+  return t;
+}
+
 // Distributed estimation against the central run of BM_SimulationBox2d/1024 (the same scenario):
 // estimator consensus (comm radius 0.1 m, one round a period) with controller feedback-local, and
 // the per-stage split of the period (the estimator's work is in "kde", the law's in "sampling").
@@ -511,17 +532,12 @@ void BM_SimulationConsensus(benchmark::State& state) {
                                    {"comm-radius", "0.1"}, {"comm-rounds", "1"}, {"quiet", "true"}})
     scenario::setParameter(c, key, value, "bench");
   scenario::Simulation simulation(c);
-  for (int k = 0; k < 50; ++k) simulation.advance();  // past the first spreading of the swarm
-  const scenario::StageProfile before = simulation.profile();
-  const auto t0 = Clock::now();
-  for (auto _ : state) simulation.advance();
-  const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
-  const scenario::StageProfile& p = simulation.profile();
-  const double it = static_cast<double>(state.iterations());
-  state.counters["rtf"] = it * c.dt_s / wall;
-  state.counters["estimator_ms"] = 1e3 * (p.kde - before.kde) / it;
-  state.counters["law_ms"] = 1e3 * (p.sampling - before.sampling) / it;
-  state.counters["physics_ms"] = 1e3 * (p.physics + p.tracker - before.physics - before.tracker) / it;
+  const TimedPeriods t = timeWarmedPeriods(state, simulation);
+  state.counters["rtf"] = t.periods * c.dt_s / t.wall_s;
+  state.counters["estimator_ms"] = t.perPeriodMs(&scenario::StageProfile::kde);
+  state.counters["law_ms"] = t.perPeriodMs(&scenario::StageProfile::sampling);
+  state.counters["physics_ms"] =
+      t.perPeriodMs(&scenario::StageProfile::physics) + t.perPeriodMs(&scenario::StageProfile::tracker);
 }
 BENCHMARK(BM_SimulationConsensus)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 
@@ -538,16 +554,11 @@ void BM_SimulationPlant(benchmark::State& state) {
                                    {"quiet", "true"}})
     scenario::setParameter(c, key, value, "bench");
   scenario::Simulation simulation(c);
-  for (int k = 0; k < 50; ++k) simulation.advance();  // past the first spreading of the swarm
-  const scenario::StageProfile before = simulation.profile();
-  const auto t0 = Clock::now();
-  for (auto _ : state) simulation.advance();
-  const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
-  const scenario::StageProfile& p = simulation.profile();
-  const double it = static_cast<double>(state.iterations());
+  const TimedPeriods t = timeWarmedPeriods(state, simulation);
   state.SetLabel(std::string(plant[0]) + (std::string(plant[0]) == "diff-drive" ? std::string(" ") + plant[1] : ""));
-  state.counters["period_ms"] = 1e3 * wall / it;
-  state.counters["plant_ms"] = 1e3 * (p.physics + p.tracker - before.physics - before.tracker) / it;
+  state.counters["period_ms"] = 1e3 * t.wall_s / t.periods;
+  state.counters["plant_ms"] =
+      t.perPeriodMs(&scenario::StageProfile::physics) + t.perPeriodMs(&scenario::StageProfile::tracker);
 }
 BENCHMARK(BM_SimulationPlant)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 
