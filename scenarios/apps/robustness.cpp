@@ -173,6 +173,7 @@ std::vector<Setting> buildSettings(const ScenarioFacts& facts, const Options& op
           s.name = name;
           s.varied = {{"physics", plant}, {"radius", b::formatNumber(r)}};
           s.varied.insert(s.varied.end(), more.begin(), more.end());
+          s.curve_color = color++;
           finish(s);
         };
         disc("box2d", "box2d", {});
@@ -183,6 +184,7 @@ std::vector<Setting> buildSettings(const ScenarioFacts& facts, const Options& op
         di.name = "double-integrator";
         di.physics = "double-integrator";
         di.varied = {{"physics", "double-integrator"}};
+        di.curve_color = color++;
         finish(di);
         continue;
       }
