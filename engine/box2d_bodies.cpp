@@ -9,7 +9,7 @@ namespace swarm::engine::detail {
 InternalFrame::InternalFrame(const WorldDescription& d)
     : scale(internalScale(d)), centre_m(0.5 * d.arena.width_m, 0.5 * d.arena.height_m) {}
 
-b2Body* buildStatics(b2World& world, const WorldDescription& description, const InternalFrame& frame) {
+b2Body* buildStatics(b2World& world, const WorldDescription& description, const InternalFrame& frame, int wall_pieces) {
   const double scale = frame.scale;
   b2BodyDef def;  // static by default
   b2Body* statics = world.CreateBody(&def);
@@ -18,7 +18,8 @@ b2Body* buildStatics(b2World& world, const WorldDescription& description, const 
   // is pushed back out rather than through a thin edge. They are a few robot diameters thick (and
   // more than Box2D's 2-unit maximum translation per step), not arena-sized: huge static boxes
   // bloat the broad-phase tree's upper nodes so that every query descends into them, which made a
-  // Box2D step 17x slower at 100,000 robots (docs/performance.md).
+  // Box2D step 17x slower at 100,000 robots (docs/performance.md). Cut into pieces, they make a
+  // tighter tree still (buildStatics' wall_pieces).
   const float ax = static_cast<float>(0.5 * description.arena.width_m * scale);
   const float ay = static_cast<float>(0.5 * description.arena.height_m * scale);
   double largest_radius_m = 0.0;
@@ -31,9 +32,17 @@ b2Body* buildStatics(b2World& world, const WorldDescription& description, const 
                {{0.0f, -ay - 0.5f * t}, {ax + t, 0.5f * t}},
                {{0.0f, ay + 0.5f * t}, {ax + t, 0.5f * t}}};
   for (const auto& wall : walls) {
-    b2PolygonShape box;
-    box.SetAsBox(wall.half.x, wall.half.y, wall.centre, 0.0f);
-    statics->CreateFixture(&box, 0.0f);
+    const bool along_x = wall.half.x > wall.half.y;
+    const float piece = (along_x ? wall.half.x : wall.half.y) / static_cast<float>(wall_pieces);  // half length
+    for (int p = 0; p < wall_pieces; ++p) {
+      b2Vec2 half = wall.half, centre = wall.centre;
+      const float offset = static_cast<float>(2 * p + 1 - wall_pieces) * piece;
+      (along_x ? half.x : half.y) = piece;
+      (along_x ? centre.x : centre.y) += offset;
+      b2PolygonShape box;
+      box.SetAsBox(half.x, half.y, centre, 0.0f);
+      statics->CreateFixture(&box, 0.0f);
+    }
   }
 
   for (const Obstacle& obstacle : description.obstacles) {

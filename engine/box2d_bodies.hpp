@@ -29,8 +29,10 @@ struct InternalFrame {
   Vec2 centre_m;
 };
 
-// Walls and obstacles as fixtures of one static body of `world`.
-b2Body* buildStatics(b2World& world, const WorldDescription& description, const InternalFrame& frame);
+// Walls and obstacles as fixtures of one static body of `world`, each wall cut into wall_pieces
+// boxes along its length (1: one box a wall, as the single World has always had).
+b2Body* buildStatics(b2World& world, const WorldDescription& description, const InternalFrame& frame,
+                     int wall_pieces = 1);
 
 // A robot body: fixed rotation, never sleeping, no damping, one disc fixture, its exact mass.
 // type: b2_dynamicBody for robots; the partitioned world also makes kinematic or static copies.

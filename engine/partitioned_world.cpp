@@ -39,6 +39,12 @@ double threadCpuSeconds() {
 // contacts: at 100,000 robots two strips then cost more than one.
 constexpr double kHeavyGhostMass = 30.0;
 
+// A strip's walls are cut into this many boxes each: a wall as long as the arena beside a strip of
+// robots half as wide makes Box2D's broad-phase tree so loose that the first steps of 100,000
+// robots in two strips cost 2.5x one world's (docs/performance.md). One region keeps one box a wall,
+// as the single World does (its runs, and their pinned hashes, unchanged).
+constexpr int kWallPiecesInStrips = 16;
+
 // A strip must hold this many robots more than its share before the cuts move (a few robots of
 // imbalance cost nothing; moving the cuts costs new bodies).
 constexpr double kRebalanceMinExcess = 16.0;
@@ -520,7 +526,7 @@ PartitionedWorld::PartitionedWorld(const WorldDescription& description, const Po
   for (int q = 0; q < w.k; ++q) {
     auto g = std::make_unique<Impl::Region>();
     g->world.SetAllowSleeping(false);
-    g->statics = detail::buildStatics(g->world, description, w.frame);
+    g->statics = detail::buildStatics(g->world, description, w.frame, w.k > 1 ? kWallPiecesInStrips : 1);
     const std::size_t owned_capacity = std::min<std::size_t>(w.n, 2 * per_region + 64);
     const std::size_t band_capacity = std::min<std::size_t>(w.n, per_region / 2 + 256);
     g->owned.reserve(owned_capacity);
