@@ -209,6 +209,39 @@ TEST(PartitionedWorld, GhostsMakeContactsAcrossTheCutReal) {
   EXPECT_GT(kinematic.positions(1, 0) - kinematic.positions(0, 0), 2.5 * r);
 }
 
+// Two robots pressed against the bottom and top walls slide along them, one in each strip, across
+// the joints of the strips' wall boxes (16 a wall, ~6.5 cm each here): they must slide as along the
+// single World's whole wall boxes (a gap or a step at a joint would drop, lift or stop them).
+template <class WorldT, class... Extra>
+std::pair<PointArray, double> slideAlongWalls(Extra&&... extra) {
+  const double r = 0.005;
+  const WorldDescription d = sameRobots(2, r, 0.01);
+  PointArray start(2, 2);
+  start << 0.05, r + 1e-4, 0.95, 1.0 - r - 1e-4;
+  Tracked<WorldT> t(d, start, 1, {20.0, 0.3}, 10.0, std::forward<Extra>(extra)...);
+  PointArray v_ref(2, 2);
+  v_ref << 0.2, -0.05, -0.2, 0.05;  // along the wall, and into it
+  double off_wall = 0.0;  // the largest distance from resting on the wall
+  for (int k = 0; k < 850; ++k) {  // 0.34 m of sliding: five joints each
+    t.substep(v_ref, 0.002);
+    const PointArray& x = t.world.positions();
+    off_wall = std::max({off_wall, std::abs(x(0, 1) - r), std::abs(1.0 - r - x(1, 1))});
+  }
+  return {t.world.positions(), off_wall};
+}
+
+TEST(PartitionedWorld, RobotsSlideAlongTheStripsWallPiecesAsAlongOneWall) {
+  const auto [single, single_off] = slideAlongWalls<World>();
+  const auto [pieces, pieces_off] = slideAlongWalls<PartitionedWorld>(strips(2));
+  std::printf("slide along the walls: x %.6f / %.6f and %.6f / %.6f m, off the wall at most %.2e / %.2e m "
+              "(World / two strips)\n",
+              single(0, 0), pieces(0, 0), single(1, 0), pieces(1, 0), single_off, pieces_off);
+  EXPECT_GT(single(0, 0), 0.35);  // it did slide across the joints
+  EXPECT_LT(single(1, 0), 0.65);
+  EXPECT_LT((pieces - single).cwiseAbs().maxCoeff(), 1e-3 * 0.005);
+  EXPECT_LT(pieces_off, 0.02 * 0.005);
+}
+
 // The same collision in free flight (no tracker, restitution 0.1): what each ghost mode does to the
 // impulse. One world: the pair leaves at -+0.05 m/s. Dynamic ghosts: the same. Kinematic ghosts:
 // each robot meets a copy that does not yield: v = -0.5 - 0.1 x 1.0 = -0.6 m/s each (energy gained).
