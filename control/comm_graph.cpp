@@ -189,7 +189,7 @@ std::int64_t consensusRound(const CommGraph& graph, const ConsensusOptions& opti
   const std::size_t links = static_cast<std::size_t>(graph.offset(n));
   scratch.weights.resize(links);
   scratch.keep.resize(static_cast<std::size_t>(n));
-  scratch.block.resize(static_cast<std::size_t>(n) * kColumnsPerBlock);
+  scratch.block.resize(2 * static_cast<std::size_t>(n) * kColumnsPerBlock);
   constexpr int kMaxChunks = 1024;
   const int chunks = chunkCount(n, kRobotsPerChunk, kMaxChunks);
   std::int64_t delivered[kMaxChunks] = {};
@@ -197,48 +197,50 @@ std::int64_t consensusRound(const CommGraph& graph, const ConsensusOptions& opti
     begin = static_cast<int>(static_cast<std::int64_t>(n) * chunk / chunks);
     end = static_cast<int>(static_cast<std::int64_t>(n) * (chunk + 1) / chunks);
   };
-  defaultThreadPool().run(chunks, [&](int chunk) {
-    std::int64_t count = 0;
-    int begin = 0, end = 0;
-    rows(chunk, begin, end);
-    for (int i = begin; i < end; ++i) {
-      double keep = 1.0;
-      const int* nb = graph.neighboursOf(i);
-      double* w = scratch.weights.data() + graph.offset(i);
-      for (int k = 0; k < graph.degree(i); ++k) {
-        w[k] = linkLost(options, round, i, nb[k]) ? 0.0 : weight(graph, options, i, nb[k]);
-        keep -= w[k];
-        count += w[k] != 0.0;
-      }
-      scratch.keep[static_cast<std::size_t>(i)] = keep;
-    }
-    delivered[chunk] = count;
-  });
-  // Columns are independent: each block of every row is computed into the scratch from the old
-  // values, then copied back, so one N x M matrix and an N x 32 scratch hold the whole round.
-  double* const staged = scratch.block.data();
-  for (Eigen::Index block = 0; block < m; block += kColumnsPerBlock) {
-    const Eigen::Index width = std::min(kColumnsPerBlock, m - block);
+  // Columns are independent: each block of every row is computed into a scratch block from the old
+  // values and copied back in the next parallel run, while that run computes the next block (other
+  // columns), so one N x M matrix and two N x 32 scratch blocks hold the whole round, in one run per
+  // block plus one. Row i's weights are its own chunk's work, in the first run.
+  const Eigen::Index blocks = (m + kColumnsPerBlock - 1) / kColumnsPerBlock;
+  const std::size_t block_size = static_cast<std::size_t>(n) * kColumnsPerBlock;
+  for (Eigen::Index block = 0; block <= blocks; ++block) {
     defaultThreadPool().run(chunks, [&](int chunk) {
       int begin = 0, end = 0;
       rows(chunk, begin, end);
+      if (block == 0) {
+        std::int64_t count = 0;
+        for (int i = begin; i < end; ++i) {
+          double keep = 1.0;
+          const int* nb = graph.neighboursOf(i);
+          double* w = scratch.weights.data() + graph.offset(i);
+          for (int k = 0; k < graph.degree(i); ++k) {
+            w[k] = linkLost(options, round, i, nb[k]) ? 0.0 : weight(graph, options, i, nb[k]);
+            keep -= w[k];
+            count += w[k] != 0.0;
+          }
+          scratch.keep[static_cast<std::size_t>(i)] = keep;
+        }
+        delivered[chunk] = count;
+      } else {  // the last block's new values, back into x
+        const Eigen::Index done = (block - 1) * kColumnsPerBlock, width = std::min(kColumnsPerBlock, m - done);
+        const double* staged = scratch.block.data() + static_cast<std::size_t>((block - 1) % 2) * block_size;
+        for (int i = begin; i < end; ++i)
+          std::memcpy(x.row(i).data() + done, staged + static_cast<std::size_t>(i) * kColumnsPerBlock,
+                      static_cast<std::size_t>(width) * sizeof(double));
+      }
+      if (block == blocks) return;
+      const Eigen::Index first = block * kColumnsPerBlock, width = std::min(kColumnsPerBlock, m - first);
+      double* const staged = scratch.block.data() + static_cast<std::size_t>(block % 2) * block_size;
       for (int i = begin; i < end; ++i) {
         const double keep = scratch.keep[static_cast<std::size_t>(i)];
         const double* w = scratch.weights.data() + graph.offset(i);
         double* out = staged + static_cast<std::size_t>(i) * kColumnsPerBlock;
         if (width == kColumnsPerBlock)
-          weightedSumBlock(keep, x.row(i).data() + block, x.data() + block, m, graph.neighboursOf(i), w, graph.degree(i), out);
+          weightedSumBlock(keep, x.row(i).data() + first, x.data() + first, m, graph.neighboursOf(i), w, graph.degree(i), out);
         else
-          weightedSum(keep, x.row(i).data() + block, x.data() + block, m, graph.neighboursOf(i), w, graph.degree(i), width,
+          weightedSum(keep, x.row(i).data() + first, x.data() + first, m, graph.neighboursOf(i), w, graph.degree(i), width,
                       out);
       }
-    });
-    defaultThreadPool().run(chunks, [&](int chunk) {
-      int begin = 0, end = 0;
-      rows(chunk, begin, end);
-      for (int i = begin; i < end; ++i)
-        std::memcpy(x.row(i).data() + block, staged + static_cast<std::size_t>(i) * kColumnsPerBlock,
-                    static_cast<std::size_t>(width) * sizeof(double));
     });
   }
   std::int64_t total = 0;

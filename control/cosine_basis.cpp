@@ -46,6 +46,9 @@ CosineBasis::CosineBasis(double width_m, double height_m, double bandwidth_m, do
       modes_x_ = std::max(modes_x_, k + 1);
       modes_y_ = std::max(modes_y_, l + 1);
     }
+  row_start_.assign(static_cast<std::size_t>(modes_y_) + 1, 0);
+  for (int m = 0; m < size(); ++m) ++row_start_[static_cast<std::size_t>(l_[static_cast<std::size_t>(m)]) + 1];
+  for (int l = 0; l < modes_y_; ++l) row_start_[static_cast<std::size_t>(l) + 1] += row_start_[static_cast<std::size_t>(l)];
   if (size() > max_modes)
     throw InputError("cosine basis: bandwidth " + formatNumber(bandwidth_m) + " m needs " + std::to_string(size()) +
                      " modes, more than the " + std::to_string(max_modes) + " allowed: raise the bandwidth or the mode tolerance");
@@ -71,16 +74,22 @@ void CosineBasis::kernelCoefficients(double x_m, double y_m, double* out) const 
   double cx[kMaxModesPerAxis], sx[kMaxModesPerAxis], cy[kMaxModesPerAxis], sy[kMaxModesPerAxis];
   cosines(std::numbers::pi * x_m / width_m_, modes_x_, cx, sx);
   cosines(std::numbers::pi * y_m / height_m_, modes_y_, cy, sy);
-  const int n = size();
-  for (int m = 0; m < n; ++m) out[m] = kernel_weight_[m] * cx[k_[m]] * cy[l_[m]];
+  const double* w = kernel_weight_.data();
+  for (int l = 0; l < modes_y_; ++l) {
+    const double c = cy[l];
+    for (int m = row_start_[l], k = 0; m < row_start_[l + 1]; ++m, ++k) out[m] = w[m] * cx[k] * c;
+  }
 }
 
 void CosineBasis::addKernelCoefficients(double x_m, double y_m, double scale, double* out) const {
   double cx[kMaxModesPerAxis], sx[kMaxModesPerAxis], cy[kMaxModesPerAxis], sy[kMaxModesPerAxis];
   cosines(std::numbers::pi * x_m / width_m_, modes_x_, cx, sx);
   cosines(std::numbers::pi * y_m / height_m_, modes_y_, cy, sy);
-  const int n = size();
-  for (int m = 0; m < n; ++m) out[m] += scale * kernel_weight_[m] * cx[k_[m]] * cy[l_[m]];
+  const double* w = kernel_weight_.data();
+  for (int l = 0; l < modes_y_; ++l) {
+    const double c = cy[l];
+    for (int m = row_start_[l], k = 0; m < row_start_[l + 1]; ++m, ++k) out[m] += scale * w[m] * cx[k] * c;
+  }
 }
 
 void CosineBasis::addKernelChange(double from_x_m, double from_y_m, double x_m, double y_m, double* out) const {
@@ -90,24 +99,42 @@ void CosineBasis::addKernelChange(double from_x_m, double from_y_m, double x_m, 
   cosines(std::numbers::pi * y_m / height_m_, modes_y_, cy, sy);
   cosines(std::numbers::pi * from_x_m / width_m_, modes_x_, fx, fsx);
   cosines(std::numbers::pi * from_y_m / height_m_, modes_y_, fy, fsy);
-  const int n = size();
-  for (int m = 0; m < n; ++m) out[m] += kernel_weight_[m] * (cx[k_[m]] * cy[l_[m]] - fx[k_[m]] * fy[l_[m]]);
+  const double* w = kernel_weight_.data();
+  for (int l = 0; l < modes_y_; ++l) {
+    const double c = cy[l], f = fy[l];
+    for (int m = row_start_[l], k = 0; m < row_start_[l + 1]; ++m, ++k) out[m] += w[m] * (cx[k] * c - fx[k] * f);
+  }
 }
 
+// Per l, the sums over k first (contiguous, four lanes), then weighted by l's cosine and sine:
+// f = sum_l cos(l y) S_l with S_l = sum_k c_kl cos(k x), and the gradients alike.
 void CosineBasis::evaluate(const double* coefficients, double x_m, double y_m, double& value, double& d_dx,
                            double& d_dy) const {
   double cx[kMaxModesPerAxis], sx[kMaxModesPerAxis], cy[kMaxModesPerAxis], sy[kMaxModesPerAxis];
   cosines(std::numbers::pi * x_m / width_m_, modes_x_, cx, sx);
   cosines(std::numbers::pi * y_m / height_m_, modes_y_, cy, sy);
   const double fx = std::numbers::pi / width_m_, fy = std::numbers::pi / height_m_;
+  double dcx[kMaxModesPerAxis];  // d/dx cos(k pi x / W)
+  for (int k = 0; k < modes_x_; ++k) dcx[k] = -(fx * k) * sx[k];
   double v = 0.0, gx = 0.0, gy = 0.0;
-  const int n = size();
-  for (int m = 0; m < n; ++m) {
-    const int k = k_[m], l = l_[m];
-    const double c = coefficients[m];
-    v += c * cx[k] * cy[l];
-    gx -= c * (fx * k) * sx[k] * cy[l];
-    gy -= c * (fy * l) * cx[k] * sy[l];
+  for (int l = 0; l < modes_y_; ++l) {
+    const double* c = coefficients + row_start_[l];
+    const int count = row_start_[l + 1] - row_start_[l];
+    double s[4] = {0.0, 0.0, 0.0, 0.0}, t[4] = {0.0, 0.0, 0.0, 0.0};
+    int k = 0;
+    for (; k + 4 <= count; k += 4)
+      for (int j = 0; j < 4; ++j) {
+        s[j] += c[k + j] * cx[k + j];
+        t[j] += c[k + j] * dcx[k + j];
+      }
+    for (int j = 0; k < count; ++k, ++j) {
+      s[j] += c[k] * cx[k];
+      t[j] += c[k] * dcx[k];
+    }
+    const double row = (s[0] + s[1]) + (s[2] + s[3]), row_dx = (t[0] + t[1]) + (t[2] + t[3]);
+    v += cy[l] * row;
+    gx += cy[l] * row_dx;
+    gy -= (fy * l) * sy[l] * row;
   }
   value = v;
   d_dx = gx;

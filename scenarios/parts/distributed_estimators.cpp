@@ -65,7 +65,7 @@ class DistributedEstimator final : public DensityEstimator {
     const std::size_t links = static_cast<std::size_t>(n) * static_cast<std::size_t>(expectedMaxDegree(params_, context.model));
     scratch_.weights.reserve(links);
     scratch_.keep.reserve(static_cast<std::size_t>(n));
-    scratch_.block.reserve(static_cast<std::size_t>(n) * control::kConsensusColumnBlock);
+    scratch_.block.reserve(2 * static_cast<std::size_t>(n) * control::kConsensusColumnBlock);
     previous_positions_m_ = PointArray::Zero(n, 2);
     was_counted_.assign(static_cast<std::size_t>(n), 1);
     central_coefficients_.assign(static_cast<std::size_t>(basis_.size()), 0.0);

@@ -84,7 +84,7 @@ bool linkLost(const ConsensusOptions& options, std::uint64_t round, int i, int j
 struct ConsensusScratch {
   std::vector<double> weights;  // per directed link, 0 when lost
   std::vector<double> keep;     // per robot, 1 - sum of its weights
-  std::vector<double> block;    // N x 32: one column block of the new values
+  std::vector<double> block;    // 2 x N x 32: two column blocks of the new values
 };
 
 // One round in place: x <- W x (rows = robots, N x M; M a multiple of kConsensusColumnBlock runs

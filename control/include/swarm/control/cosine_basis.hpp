@@ -65,6 +65,9 @@ class CosineBasis {
   double width_m_, height_m_;
   int modes_x_ = 0, modes_y_ = 0;
   std::vector<int> k_, l_;
+  // Modes are stored by l, then k: those of l are m = row_start_[l] + k, k < row_start_[l + 1] -
+  // row_start_[l] (the ellipse's k for that l start at 0), so the loops over them run contiguous.
+  std::vector<int> row_start_;  // modes_y_ + 1
   std::vector<double> kernel_weight_;  // e_k e_l / (W H) * damping
   std::vector<double> norm_;           // ||phi_m||^2
 };
