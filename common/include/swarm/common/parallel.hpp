@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <cstdlib>
 #include <exception>
@@ -32,6 +33,7 @@ class ThreadPool {
     {
       std::lock_guard<std::mutex> lock(mutex_);
       stop_ = true;
+      stop_flag_.store(true, std::memory_order_release);
     }
     wake_.notify_all();
     for (auto& w : workers_) w.join();
@@ -73,6 +75,7 @@ class ThreadPool {
     }
     wake_.notify_all();
     work(job);
+    spinUntil([&job] { return job.complete.load(std::memory_order_acquire); });
     {
       // Wait until every worker that joined this job has left it, so `job` may die.
       std::unique_lock<std::mutex> lock(mutex_);
@@ -92,7 +95,23 @@ class ThreadPool {
     int inside = 0;    // workers currently inside work(); guarded by mutex_
     int error_chunk = -1;
     std::exception_ptr error;  // of the lowest throwing chunk; guarded by mutex_
+    std::atomic<bool> complete{false};  // finished == chunks && inside == 0, set under mutex_
   };
+
+  // Parallel runs come in bursts (a consensus round is 13 of them), and a sleeping thread takes a
+  // futex wake-up of tens of microseconds to start: both sides first poll for up to kSpin.
+  static constexpr std::chrono::microseconds kSpin{50};
+  template <class Ready>
+  static void spinUntil(Ready&& ready) {
+    const auto until = std::chrono::steady_clock::now() + kSpin;
+    for (int i = 1;; ++i) {
+      if (ready()) return;
+#if defined(__x86_64__) || defined(__i386__)
+      __builtin_ia32_pause();
+#endif
+      if (i % 64 == 0 && std::chrono::steady_clock::now() > until) return;
+    }
+  }
 
   void work(Job& job) {
     int done_here = 0;
@@ -113,6 +132,7 @@ class ThreadPool {
     if (done_here > 0) {
       std::lock_guard<std::mutex> lock(mutex_);
       job.finished += done_here;
+      if (job.finished == job.chunks && job.inside == 0) job.complete.store(true, std::memory_order_release);
     }
   }
 
@@ -120,6 +140,9 @@ class ThreadPool {
     unsigned long long seen = 0;
     std::unique_lock<std::mutex> lock(mutex_);
     for (;;) {
+      lock.unlock();
+      spinUntil([&] { return generation_.load(std::memory_order_acquire) != seen || stop_flag_.load(std::memory_order_acquire); });
+      lock.lock();
       wake_.wait(lock, [&] { return stop_ || (job_ != nullptr && generation_ != seen); });
       if (stop_) return;
       seen = generation_;
@@ -129,7 +152,10 @@ class ThreadPool {
       work(job);
       lock.lock();
       --job.inside;
-      if (job.finished == job.chunks && job.inside == 0) done_.notify_all();
+      if (job.finished == job.chunks && job.inside == 0) {
+        job.complete.store(true, std::memory_order_release);
+        done_.notify_all();
+      }
     }
   }
 
@@ -139,8 +165,9 @@ class ThreadPool {
   std::condition_variable wake_;
   std::condition_variable done_;
   Job* job_ = nullptr;
-  unsigned long long generation_ = 0;
+  std::atomic<unsigned long long> generation_{0};  // written under mutex_, polled without it
   bool stop_ = false;
+  std::atomic<bool> stop_flag_{false};  // stop_, for the poll
 };
 
 namespace detail {
