@@ -23,12 +23,14 @@ double checkedRadius(double radius_m) {
 
 CommGraph::CommGraph(double width_m, double height_m, double radius_m, int max_robots, int expected_max_degree)
     : radius_m_(checkedRadius(radius_m)), cells_(width_m, height_m, radius_m, std::max(1, max_robots)) {
-  chunk_neighbours_.resize(kBuildMaxChunks);
-  const int chunks = chunkCount(max_robots, kBuildRobotsPerChunk, kBuildMaxChunks);
-  for (int c = 0; c < chunks; ++c)
-    chunk_neighbours_[static_cast<std::size_t>(c)].reserve(static_cast<std::size_t>(max_robots / chunks + 1) *
-                                                          static_cast<std::size_t>(std::max(1, expected_max_degree)));
+  // Each chunk of cells may find every link of a crowd gathered in it: reserved for its share of the
+  // expected links, twice over (a denser chunk than that is the only thing that allocates).
+  chunk_links_.resize(kBuildMaxChunks);
+  const int chunks = chunkCount(cells_.cellCount(), kBuildCellsPerChunk, kBuildMaxChunks);
+  const std::size_t links = static_cast<std::size_t>(max_robots) * static_cast<std::size_t>(std::max(1, expected_max_degree)) / 2;
+  for (int c = 0; c < chunks; ++c) chunk_links_[static_cast<std::size_t>(c)].reserve(2 * links / static_cast<std::size_t>(chunks) + 16);
   offsets_.reserve(static_cast<std::size_t>(max_robots) + 1);
+  cursor_.reserve(static_cast<std::size_t>(max_robots));
   neighbours_.reserve(static_cast<std::size_t>(max_robots) * static_cast<std::size_t>(std::max(1, expected_max_degree)));
   parent_.reserve(static_cast<std::size_t>(max_robots));
   component_.reserve(static_cast<std::size_t>(max_robots));
@@ -36,41 +38,36 @@ CommGraph::CommGraph(double width_m, double height_m, double radius_m, int max_r
 
 void CommGraph::build(const PointArray& positions_m, const std::function<bool(int, int)>* blocked) {
   robots_ = static_cast<int>(positions_m.rows());
-  cells_.build(positions_m);
-  offsets_.assign(static_cast<std::size_t>(robots_) + 1, 0);
-  // Fixed chunks of robots find their neighbours into a buffer of their own, then the buffers are
-  // joined in chunk order (the same lists whatever thread finds them).
   const int n = robots_;
-  const int chunks = chunkCount(n, kBuildRobotsPerChunk, kBuildMaxChunks);
-  const auto forEachNeighbour = [&](int i, auto&& f) {
-    cells_.forEachWithin(positions_m(i, 0), positions_m(i, 1), radius_m_, i, [&](int j, double, double, double) {
-      if (blocked != nullptr && (*blocked)(std::min(i, j), std::max(i, j))) return;
-      f(j);
-    });
-  };
-  const auto chunkRange = [&](int chunk, int& begin, int& end) {
-    begin = static_cast<int>(static_cast<std::int64_t>(n) * chunk / chunks);
-    end = static_cast<int>(static_cast<std::int64_t>(n) * (chunk + 1) / chunks);
-  };
+  cells_.build(positions_m);
+  // Fixed chunks of cells find their close pairs (each pair once) into a buffer of their own; the
+  // lists are then filled from the buffers in chunk order (the same lists whatever thread found them).
+  const int cells = cells_.cellCount();
+  const int chunks = chunkCount(cells, kBuildCellsPerChunk, kBuildMaxChunks);
   defaultThreadPool().run(chunks, [&](int chunk) {
-    int begin = 0, end = 0;
-    chunkRange(chunk, begin, end);
-    std::vector<int>& found = chunk_neighbours_[static_cast<std::size_t>(chunk)];
+    std::vector<Link>& found = chunk_links_[static_cast<std::size_t>(chunk)];
     found.clear();  // keeps its capacity: grows only past the densest graph yet
-    for (int i = begin; i < end; ++i) {
-      const std::size_t before = found.size();
-      forEachNeighbour(i, [&](int j) { found.push_back(j); });
-      offsets_[static_cast<std::size_t>(i) + 1] = static_cast<int>(found.size() - before);
-    }
+    cells_.forEachPairWithin(radius_m_, static_cast<int>(static_cast<std::int64_t>(cells) * chunk / chunks),
+                             static_cast<int>(static_cast<std::int64_t>(cells) * (chunk + 1) / chunks),
+                             [&](int i, int j, double, double, double) {
+                               const Link link{std::min(i, j), std::max(i, j)};
+                               if (blocked == nullptr || !(*blocked)(link.a, link.b)) found.push_back(link);
+                             });
   });
+  offsets_.assign(static_cast<std::size_t>(n) + 1, 0);
+  for (int chunk = 0; chunk < chunks; ++chunk)
+    for (const Link& link : chunk_links_[static_cast<std::size_t>(chunk)]) {
+      ++offsets_[static_cast<std::size_t>(link.a) + 1];
+      ++offsets_[static_cast<std::size_t>(link.b) + 1];
+    }
   for (int i = 0; i < n; ++i) offsets_[static_cast<std::size_t>(i) + 1] += offsets_[static_cast<std::size_t>(i)];
   neighbours_.resize(static_cast<std::size_t>(offsets_[static_cast<std::size_t>(n)]));
-  for (int chunk = 0; chunk < chunks; ++chunk) {
-    int begin = 0, end = 0;
-    chunkRange(chunk, begin, end);
-    const std::vector<int>& found = chunk_neighbours_[static_cast<std::size_t>(chunk)];
-    std::copy(found.begin(), found.end(), neighbours_.begin() + offsets_[static_cast<std::size_t>(begin)]);
-  }
+  cursor_.assign(offsets_.begin(), offsets_.end() - 1);
+  for (int chunk = 0; chunk < chunks; ++chunk)
+    for (const Link& link : chunk_links_[static_cast<std::size_t>(chunk)]) {
+      neighbours_[static_cast<std::size_t>(cursor_[static_cast<std::size_t>(link.a)]++)] = link.b;
+      neighbours_[static_cast<std::size_t>(cursor_[static_cast<std::size_t>(link.b)]++)] = link.a;
+    }
   computeStats();
 }
 
@@ -97,6 +94,7 @@ void CommGraph::computeStats() {
     stats_.degree_max = std::max(stats_.degree_max, d);
     const int* nb = neighboursOf(i);
     for (int k = 0; k < d; ++k) {
+      if (nb[k] < i) continue;  // each link once, from its lower end
       const int a = find(i), b = find(nb[k]);
       if (a != b) parent_[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);  // the smaller index is the root
     }

@@ -69,6 +69,24 @@ TEST(CommGraph, MatchesBruteForceNeighboursDegreesAndComponents) {
   }
 }
 
+TEST(CommGraph, AsksWhetherALinkIsBlockedOncePerPairLowerIndexFirst) {
+  const int n = 600;
+  const PointArray x = randomPoints(n, 12);
+  CommGraph graph(1.0, 1.0, 0.08, n, 64);
+  std::vector<std::pair<int, int>> asked;
+  const std::function<bool(int, int)> count = [&](int i, int j) {
+    asked.push_back({i, j});
+    return false;
+  };
+  test::ThreadCountGuard threads;
+  threads.set(1);  // the callback appends to one vector
+  graph.build(x, &count);
+  std::set<std::pair<int, int>> unique(asked.begin(), asked.end());
+  EXPECT_EQ(unique.size(), asked.size());
+  EXPECT_EQ(static_cast<std::int64_t>(asked.size()), graph.stats().links);
+  for (const auto& [i, j] : asked) EXPECT_LT(i, j);
+}
+
 TEST(CommGraph, BlockedLinksAreRemovedBothWays) {
   PointArray x(3, 2);
   x << 0.1, 0.5, 0.2, 0.5, 0.3, 0.5;

@@ -3,7 +3,7 @@
 // unbounded, chained), points of one cell are contiguous with their coordinates, which is what a
 // query over a whole swarm wants: neighbour graphs, repulsion, overlaps. A query visits the 3 x 3
 // cells around p in a fixed order and, inside a cell, points in index order: results do not depend
-// on threads. Nothing allocates after construction.
+// on threads. forEachPairWithin visits every close pair once, by cells. Nothing allocates after construction.
 #pragma once
 
 #include <swarm/common/types.hpp>
@@ -30,6 +30,7 @@ class CellList {
   }
 
   double cellSize() const { return cell_m_; }
+  int cellCount() const { return nx_ * ny_; }
 
   void build(const PointArray& positions_m) {
     const int n = static_cast<int>(positions_m.rows());
@@ -68,6 +69,38 @@ class CellList {
           if (d2 < r2 && j != self) visit(j, ex, ey, d2);
         }
       }
+  }
+
+  // visit(i, j, dx, dy, distance_squared) once for every pair of points with |p_i - p_j| < radius_m
+  // (radius_m <= cellSize()) where p_i lies in a cell of [cell_begin, cell_end) (cells row by row):
+  // the pairs inside the cell, and with the cell to its right and the three above it, so that over
+  // all cells every pair comes once, in a fixed order, after half the distance tests of a query per
+  // point. (dx, dy) = p_j - p_i.
+  template <class Visit>
+  void forEachPairWithin(double radius_m, int cell_begin, int cell_end, Visit&& visit) const {
+    const double r2 = radius_m * radius_m;
+    for (int c = cell_begin; c < cell_end; ++c) {
+      const int gx = c % nx_, gy = c / nx_;
+      const int end = start_[static_cast<std::size_t>(c) + 1];
+      // The slots of the cells after c that can hold a partner: the next cell in the row, and the
+      // up to three cells above (consecutive in slot order).
+      const int right_end = gx + 1 < nx_ ? start_[static_cast<std::size_t>(c) + 2] : end;
+      const int above_begin = gy + 1 < ny_ ? start_[static_cast<std::size_t>(c + nx_ - (gx > 0 ? 1 : 0))] : 0;
+      const int above_end = gy + 1 < ny_ ? start_[static_cast<std::size_t>(c + nx_ + (gx + 1 < nx_ ? 2 : 1))] : 0;
+      for (int s = start_[static_cast<std::size_t>(c)]; s < end; ++s) {
+        const double x = xy_[2 * static_cast<std::size_t>(s)], y = xy_[2 * static_cast<std::size_t>(s) + 1];
+        const int i = index_[static_cast<std::size_t>(s)];
+        const auto against = [&](int first, int last) {
+          for (int t = first; t < last; ++t) {
+            const double ex = xy_[2 * static_cast<std::size_t>(t)] - x, ey = xy_[2 * static_cast<std::size_t>(t) + 1] - y;
+            const double d2 = ex * ex + ey * ey;
+            if (d2 < r2) visit(i, index_[static_cast<std::size_t>(t)], ex, ey, d2);
+          }
+        };
+        against(s + 1, right_end);  // the rest of c, then the cell to the right
+        against(above_begin, above_end);
+      }
+    }
   }
 
  private:

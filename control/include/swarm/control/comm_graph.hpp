@@ -2,8 +2,9 @@
 //
 // Robot i hears robot j when |x_i - x_j| < radius (and, optionally, no obstacle blocks the line of
 // sight). The graph is rebuilt every control period in O(N) on average from a cell list with cells
-// of at least one radius, stored as compressed rows (each robot's neighbours in a fixed order: by
-// cell, then by index), so sums over neighbours run in a fixed order whatever the thread count.
+// of at least one radius, each close pair found once, stored as compressed rows (each robot's
+// neighbours in a fixed order that depends on the positions only), so sums over neighbours run in a
+// fixed order whatever the thread count.
 //
 // One consensus round is a sparse (graph) times dense (robots x coefficients) product:
 //   x_i <- x_i + sum_{j in N_i, link up} w_ij (x_j - x_i)
@@ -60,8 +61,12 @@ class CommGraph {
   CellList cells_;
   std::vector<int> offsets_;     // robots + 1
   std::vector<int> neighbours_;  // concatenated neighbour lists
-  static constexpr int kBuildRobotsPerChunk = 256, kBuildMaxChunks = 64;
-  std::vector<std::vector<int>> chunk_neighbours_;  // per build chunk, joined into neighbours_
+  struct Link {
+    int a, b;  // a < b
+  };
+  static constexpr int kBuildCellsPerChunk = 4, kBuildMaxChunks = 64;
+  std::vector<std::vector<Link>> chunk_links_;  // per build chunk of cells
+  std::vector<int> cursor_;      // robots: where the next neighbour of each goes, while filling
   std::vector<int> parent_;      // union-find
   std::vector<int> component_;
   CommGraphStats stats_;

@@ -1,0 +1,83 @@
+// common/cell_list: the radius query and the pair pass against brute force, points outside the
+// bounds included (they go to the border cells).
+#include <swarm/common/cell_list.hpp>
+#include <swarm/common/rng.hpp>
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <set>
+#include <utility>
+#include <vector>
+
+namespace swarm {
+namespace {
+
+// n points over [-0.1, 1.1]^2 (a tenth of them outside the 1 m x 1 m bounds), a few on one spot.
+PointArray scatter(int n, std::uint64_t seed) {
+  Rng rng(seed);
+  PointArray x(n, 2);
+  for (int i = 0; i < n; ++i) x.row(i) << rng.uniform(-0.1, 1.1), rng.uniform(-0.1, 1.1);
+  x.row(1) = x.row(0);  // coincident points are within any radius
+  return x;
+}
+
+std::set<std::pair<int, int>> bruteForcePairs(const PointArray& x, double radius) {
+  std::set<std::pair<int, int>> pairs;
+  for (int i = 0; i < x.rows(); ++i)
+    for (int j = i + 1; j < x.rows(); ++j)
+      if ((x.row(i) - x.row(j)).squaredNorm() < radius * radius) pairs.insert({i, j});
+  return pairs;
+}
+
+TEST(CellList, QueryFindsEveryPointWithinTheRadiusOnce) {
+  const PointArray x = scatter(800, 3);
+  for (const double radius : {0.01, 0.07, 0.3}) {
+    CellList cells(1.0, 1.0, radius, 800);
+    cells.build(x);
+    const auto pairs = bruteForcePairs(x, radius);
+    for (int i = 0; i < x.rows(); ++i) {
+      std::vector<int> got;
+      cells.forEachWithin(x(i, 0), x(i, 1), radius, i, [&](int j, double dx, double dy, double d2) {
+        EXPECT_DOUBLE_EQ(dx, x(j, 0) - x(i, 0));
+        EXPECT_DOUBLE_EQ(dy, x(j, 1) - x(i, 1));
+        EXPECT_DOUBLE_EQ(d2, dx * dx + dy * dy);
+        got.push_back(j);
+      });
+      std::sort(got.begin(), got.end());
+      std::vector<int> want;
+      for (int j = 0; j < x.rows(); ++j)
+        if (pairs.count({std::min(i, j), std::max(i, j)}) != 0) want.push_back(j);
+      ASSERT_EQ(got, want) << "point " << i << ", radius " << radius;
+    }
+  }
+}
+
+TEST(CellList, PairPassVisitsEveryClosePairOnceOverAnySplitOfTheCells) {
+  const PointArray x = scatter(800, 4);
+  for (const double radius : {0.01, 0.07, 0.3}) {
+    CellList cells(1.0, 1.0, radius, 800);
+    cells.build(x);
+    const auto want = bruteForcePairs(x, radius);
+    ASSERT_GT(want.size(), 0u);
+    // The whole range at once, and cut into uneven pieces (as chunks of a parallel pass are).
+    for (const int pieces : {1, 3, 7}) {
+      std::vector<std::pair<int, int>> got;
+      for (int p = 0; p < pieces; ++p)
+        cells.forEachPairWithin(radius, cells.cellCount() * p / pieces, cells.cellCount() * (p + 1) / pieces,
+                                [&](int i, int j, double dx, double dy, double d2) {
+                                  EXPECT_NE(i, j);
+                                  EXPECT_DOUBLE_EQ(dx, x(j, 0) - x(i, 0));
+                                  EXPECT_DOUBLE_EQ(dy, x(j, 1) - x(i, 1));
+                                  EXPECT_DOUBLE_EQ(d2, dx * dx + dy * dy);
+                                  got.push_back({std::min(i, j), std::max(i, j)});
+                                });
+      const std::set<std::pair<int, int>> unique(got.begin(), got.end());
+      EXPECT_EQ(unique.size(), got.size()) << "a pair came twice, radius " << radius;
+      EXPECT_EQ(unique, want) << "radius " << radius << ", " << pieces << " pieces";
+    }
+  }
+}
+
+}  // namespace
+}  // namespace swarm
