@@ -70,10 +70,17 @@ void CosineBasis::cosines(double angle, int count, double* c, double* s) {
   }
 }
 
+void CosineBasis::cosines(double angle, int count, double* c) {
+  const double ca = std::cos(angle);
+  c[0] = 1.0;
+  if (count > 1) c[1] = ca;
+  for (int k = 2; k < count; ++k) c[k] = 2.0 * ca * c[k - 1] - c[k - 2];
+}
+
 void CosineBasis::kernelCoefficients(double x_m, double y_m, double* out) const {
-  double cx[kMaxModesPerAxis], sx[kMaxModesPerAxis], cy[kMaxModesPerAxis], sy[kMaxModesPerAxis];
-  cosines(std::numbers::pi * x_m / width_m_, modes_x_, cx, sx);
-  cosines(std::numbers::pi * y_m / height_m_, modes_y_, cy, sy);
+  double cx[kMaxModesPerAxis], cy[kMaxModesPerAxis];
+  cosines(std::numbers::pi * x_m / width_m_, modes_x_, cx);
+  cosines(std::numbers::pi * y_m / height_m_, modes_y_, cy);
   const double* w = kernel_weight_.data();
   for (int l = 0; l < modes_y_; ++l) {
     const double c = cy[l];
@@ -82,9 +89,9 @@ void CosineBasis::kernelCoefficients(double x_m, double y_m, double* out) const 
 }
 
 void CosineBasis::addKernelCoefficients(double x_m, double y_m, double scale, double* out) const {
-  double cx[kMaxModesPerAxis], sx[kMaxModesPerAxis], cy[kMaxModesPerAxis], sy[kMaxModesPerAxis];
-  cosines(std::numbers::pi * x_m / width_m_, modes_x_, cx, sx);
-  cosines(std::numbers::pi * y_m / height_m_, modes_y_, cy, sy);
+  double cx[kMaxModesPerAxis], cy[kMaxModesPerAxis];
+  cosines(std::numbers::pi * x_m / width_m_, modes_x_, cx);
+  cosines(std::numbers::pi * y_m / height_m_, modes_y_, cy);
   const double* w = kernel_weight_.data();
   for (int l = 0; l < modes_y_; ++l) {
     const double c = cy[l];
@@ -93,12 +100,11 @@ void CosineBasis::addKernelCoefficients(double x_m, double y_m, double scale, do
 }
 
 void CosineBasis::addKernelChange(double from_x_m, double from_y_m, double x_m, double y_m, double* out) const {
-  double cx[kMaxModesPerAxis], sx[kMaxModesPerAxis], cy[kMaxModesPerAxis], sy[kMaxModesPerAxis];
-  double fx[kMaxModesPerAxis], fsx[kMaxModesPerAxis], fy[kMaxModesPerAxis], fsy[kMaxModesPerAxis];
-  cosines(std::numbers::pi * x_m / width_m_, modes_x_, cx, sx);
-  cosines(std::numbers::pi * y_m / height_m_, modes_y_, cy, sy);
-  cosines(std::numbers::pi * from_x_m / width_m_, modes_x_, fx, fsx);
-  cosines(std::numbers::pi * from_y_m / height_m_, modes_y_, fy, fsy);
+  double cx[kMaxModesPerAxis], cy[kMaxModesPerAxis], fx[kMaxModesPerAxis], fy[kMaxModesPerAxis];
+  cosines(std::numbers::pi * x_m / width_m_, modes_x_, cx);
+  cosines(std::numbers::pi * y_m / height_m_, modes_y_, cy);
+  cosines(std::numbers::pi * from_x_m / width_m_, modes_x_, fx);
+  cosines(std::numbers::pi * from_y_m / height_m_, modes_y_, fy);
   const double* w = kernel_weight_.data();
   for (int l = 0; l < modes_y_; ++l) {
     const double c = cy[l], f = fy[l];

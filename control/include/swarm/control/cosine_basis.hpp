@@ -61,6 +61,7 @@ class CosineBasis {
  private:
   // cos(k pi x / W), k < count (and the sines) by the Chebyshev recurrence.
   static void cosines(double angle, int count, double* cos_out, double* sin_out);
+  static void cosines(double angle, int count, double* cos_out);  // without the sines
 
   double width_m_, height_m_;
   int modes_x_ = 0, modes_y_ = 0;
