@@ -71,7 +71,7 @@ void CommGraph::build(const PointArray& positions_m, const std::function<bool(in
   computeStats();
 }
 
-int CommGraph::find(int i) {
+int CommGraph::find(int i) const {
   while (parent_[static_cast<std::size_t>(i)] != i) {
     parent_[static_cast<std::size_t>(i)] = parent_[static_cast<std::size_t>(parent_[static_cast<std::size_t>(i)])];
     i = parent_[static_cast<std::size_t>(i)];
@@ -81,9 +81,7 @@ int CommGraph::find(int i) {
 
 void CommGraph::computeStats() {
   stats_ = CommGraphStats{};
-  parent_.resize(static_cast<std::size_t>(robots_));
-  component_.assign(static_cast<std::size_t>(robots_), -1);
-  for (int i = 0; i < robots_; ++i) parent_[static_cast<std::size_t>(i)] = i;
+  components_counted_ = false;
   if (robots_ == 0) return;
   stats_.degree_min = degree(0);
   std::int64_t directed = 0;
@@ -92,15 +90,27 @@ void CommGraph::computeStats() {
     directed += d;
     stats_.degree_min = std::min(stats_.degree_min, d);
     stats_.degree_max = std::max(stats_.degree_max, d);
+  }
+  stats_.links = directed / 2;
+  stats_.degree_mean = static_cast<double>(directed) / robots_;
+}
+
+// Union-find over the links (each once, from its lower end), when first asked after a build:
+// metrics want the count at sample times only, and it costs as much as finding the links.
+void CommGraph::countComponents() const {
+  components_counted_ = true;
+  stats_.components = 0;
+  parent_.resize(static_cast<std::size_t>(robots_));
+  component_.assign(static_cast<std::size_t>(robots_), -1);
+  for (int i = 0; i < robots_; ++i) parent_[static_cast<std::size_t>(i)] = i;
+  for (int i = 0; i < robots_; ++i) {
     const int* nb = neighboursOf(i);
-    for (int k = 0; k < d; ++k) {
-      if (nb[k] < i) continue;  // each link once, from its lower end
+    for (int k = 0; k < degree(i); ++k) {
+      if (nb[k] < i) continue;
       const int a = find(i), b = find(nb[k]);
       if (a != b) parent_[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);  // the smaller index is the root
     }
   }
-  stats_.links = directed / 2;
-  stats_.degree_mean = static_cast<double>(directed) / robots_;
   for (int i = 0; i < robots_; ++i) {
     const int root = find(i);
     if (component_[static_cast<std::size_t>(root)] < 0) component_[static_cast<std::size_t>(root)] = stats_.components++;

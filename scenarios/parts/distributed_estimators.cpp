@@ -196,7 +196,7 @@ class DistributedEstimator final : public DensityEstimator {
   // the swarm gathers, so this holds every period.
   void checkStep(bool at_start) const {
     if (options_.weights != control::ConsensusWeights::Uniform) return;
-    const int d = graph_.stats().degree_max;
+    const int d = graph_.maxDegree();
     if (options_.step * d < 1.0) return;
     const std::string message = "consensus-step = " + formatNumber(options_.step) + " is unstable for the graph's maximum degree " +
                                 std::to_string(d) + (at_start ? " at the start" : " reached during the run") +

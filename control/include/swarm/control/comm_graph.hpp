@@ -48,13 +48,22 @@ class CommGraph {
   // Where robot i's neighbours start in the concatenated lists (offset(robots()) = directed links).
   int offset(int i) const { return offsets_[static_cast<std::size_t>(i)]; }
   const int* neighboursOf(int i) const { return neighbours_.data() + offsets_[static_cast<std::size_t>(i)]; }
-  const CommGraphStats& stats() const { return stats_; }
+  int maxDegree() const { return stats_.degree_max; }
+  // Degrees and links, and the components (counted on the first call after a build).
+  const CommGraphStats& stats() const {
+    if (!components_counted_) countComponents();
+    return stats_;
+  }
   // Component label per robot (0 .. components - 1, in order of their smallest robot).
-  const std::vector<int>& componentOf() const { return component_; }
+  const std::vector<int>& componentOf() const {
+    if (!components_counted_) countComponents();
+    return component_;
+  }
 
  private:
   void computeStats();
-  int find(int i);
+  void countComponents() const;
+  int find(int i) const;
 
   double radius_m_;
   int robots_ = 0;
@@ -67,9 +76,11 @@ class CommGraph {
   static constexpr int kBuildCellsPerChunk = 4, kBuildMaxChunks = 64;
   std::vector<std::vector<Link>> chunk_links_;  // per build chunk of cells
   std::vector<int> cursor_;      // robots: where the next neighbour of each goes, while filling
-  std::vector<int> parent_;      // union-find
-  std::vector<int> component_;
-  CommGraphStats stats_;
+  // The components, counted when first asked (not thread-safe: one caller at a time).
+  mutable std::vector<int> parent_;  // union-find
+  mutable std::vector<int> component_;
+  mutable CommGraphStats stats_;
+  mutable bool components_counted_ = true;
 };
 
 enum class ConsensusWeights { Uniform, Metropolis };
