@@ -98,8 +98,9 @@ class ThreadPool {
     std::atomic<bool> complete{false};  // finished == chunks && inside == 0, set under mutex_
   };
 
-  // Parallel runs come in bursts (a consensus round is 13 of them), and a sleeping thread takes a
-  // futex wake-up of tens of microseconds to start: both sides first poll for up to kSpin.
+  // Parallel runs come in bursts (a consensus round makes one per column block, plus one), and a
+  // sleeping thread takes a futex wake-up of tens of microseconds to start: both sides first poll
+  // for up to kSpin.
   static constexpr std::chrono::microseconds kSpin{50};
   template <class Ready>
   static void spinUntil(Ready&& ready) {
