@@ -2,6 +2,7 @@
 
 #include <swarm/common/format.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <string>
@@ -78,14 +79,8 @@ void CosineBasis::cosines(double angle, int count, double* c) {
 }
 
 void CosineBasis::kernelCoefficients(double x_m, double y_m, double* out) const {
-  double cx[kMaxModesPerAxis], cy[kMaxModesPerAxis];
-  cosines(std::numbers::pi * x_m / width_m_, modes_x_, cx);
-  cosines(std::numbers::pi * y_m / height_m_, modes_y_, cy);
-  const double* w = kernel_weight_.data();
-  for (int l = 0; l < modes_y_; ++l) {
-    const double c = cy[l];
-    for (int m = row_start_[l], k = 0; m < row_start_[l + 1]; ++m, ++k) out[m] = w[m] * cx[k] * c;
-  }
+  std::fill(out, out + size(), 0.0);
+  addKernelCoefficients(x_m, y_m, 1.0, out);
 }
 
 void CosineBasis::addKernelCoefficients(double x_m, double y_m, double scale, double* out) const {

@@ -30,18 +30,30 @@ std::set<std::pair<int, int>> bruteForcePairs(const PointArray& x, double radius
   return pairs;
 }
 
-TEST(CellList, QueryFindsEveryPointWithinTheRadiusOnce) {
-  const PointArray x = scatter(800, 3);
+// What a visit is told about the pair (i, j): the offset p_j - p_i and its squared length.
+void expectOffset(const PointArray& x, int i, int j, double dx, double dy, double d2) {
+  EXPECT_DOUBLE_EQ(dx, x(j, 0) - x(i, 0));
+  EXPECT_DOUBLE_EQ(dy, x(j, 1) - x(i, 1));
+  EXPECT_DOUBLE_EQ(d2, dx * dx + dy * dy);
+}
+
+// check(x, cells, radius, close pairs) for 800 scattered points at three radii, cells built for each.
+template <class Check>
+void atThreeRadii(std::uint64_t seed, Check&& check) {
+  const PointArray x = scatter(800, seed);
   for (const double radius : {0.01, 0.07, 0.3}) {
     CellList cells(1.0, 1.0, radius, 800);
     cells.build(x);
-    const auto pairs = bruteForcePairs(x, radius);
+    check(x, cells, radius, bruteForcePairs(x, radius));
+  }
+}
+
+TEST(CellList, QueryFindsEveryPointWithinTheRadiusOnce) {
+  atThreeRadii(3, [](const PointArray& x, const CellList& cells, double radius, const auto& pairs) {
     for (int i = 0; i < x.rows(); ++i) {
       std::vector<int> got;
       cells.forEachWithin(x(i, 0), x(i, 1), radius, i, [&](int j, double dx, double dy, double d2) {
-        EXPECT_DOUBLE_EQ(dx, x(j, 0) - x(i, 0));
-        EXPECT_DOUBLE_EQ(dy, x(j, 1) - x(i, 1));
-        EXPECT_DOUBLE_EQ(d2, dx * dx + dy * dy);
+        expectOffset(x, i, j, dx, dy, d2);
         got.push_back(j);
       });
       std::sort(got.begin(), got.end());
@@ -50,15 +62,11 @@ TEST(CellList, QueryFindsEveryPointWithinTheRadiusOnce) {
         if (pairs.count({std::min(i, j), std::max(i, j)}) != 0) want.push_back(j);
       ASSERT_EQ(got, want) << "point " << i << ", radius " << radius;
     }
-  }
+  });
 }
 
 TEST(CellList, PairPassVisitsEveryClosePairOnceOverAnySplitOfTheCells) {
-  const PointArray x = scatter(800, 4);
-  for (const double radius : {0.01, 0.07, 0.3}) {
-    CellList cells(1.0, 1.0, radius, 800);
-    cells.build(x);
-    const auto want = bruteForcePairs(x, radius);
+  atThreeRadii(4, [](const PointArray& x, const CellList& cells, double radius, const auto& want) {
     ASSERT_GT(want.size(), 0u);
     // The whole range at once, and cut into uneven pieces (as chunks of a parallel pass are).
     for (const int pieces : {1, 3, 7}) {
@@ -67,16 +75,14 @@ TEST(CellList, PairPassVisitsEveryClosePairOnceOverAnySplitOfTheCells) {
         cells.forEachPairWithin(radius, cells.cellCount() * p / pieces, cells.cellCount() * (p + 1) / pieces,
                                 [&](int i, int j, double dx, double dy, double d2) {
                                   EXPECT_NE(i, j);
-                                  EXPECT_DOUBLE_EQ(dx, x(j, 0) - x(i, 0));
-                                  EXPECT_DOUBLE_EQ(dy, x(j, 1) - x(i, 1));
-                                  EXPECT_DOUBLE_EQ(d2, dx * dx + dy * dy);
+                                  expectOffset(x, i, j, dx, dy, d2);
                                   got.push_back({std::min(i, j), std::max(i, j)});
                                 });
       const std::set<std::pair<int, int>> unique(got.begin(), got.end());
       EXPECT_EQ(unique.size(), got.size()) << "a pair came twice, radius " << radius;
       EXPECT_EQ(unique, want) << "radius " << radius << ", " << pieces << " pieces";
     }
-  }
+  });
 }
 
 }  // namespace
