@@ -39,11 +39,9 @@ float textWidth(const std::string& text, float size) { return Font::shared().mea
 
 void defaultSeriesStyle(std::size_t k, float line_px, float& dash_px, float& gap_px, MarkerShape& marker) {
   static constexpr float kPatterns[][2] = {{0, 0}, {5.0f, 2.5f}, {1.2f, 2.2f}, {9.0f, 3.0f}, {2.5f, 2.5f}};
-  static constexpr MarkerShape kShapes[] = {MarkerShape::Circle, MarkerShape::Square, MarkerShape::TriangleUp,
-                                            MarkerShape::Diamond, MarkerShape::TriangleDown};
   dash_px = kPatterns[k % 5][0] * line_px;
   gap_px = kPatterns[k % 5][1] * line_px;
-  marker = kShapes[(k / 5 + k) % 5];
+  marker = seriesMarker(k);
 }
 
 Viewport addChart(Scene& scene, const Viewport& area, const std::vector<PlotSeries>& series, const ChartOptions& o) {

@@ -370,6 +370,12 @@ Rgb viridis(double t) {
   return out;
 }
 
+MarkerShape seriesMarker(std::size_t index) {
+  static constexpr MarkerShape kShapes[] = {MarkerShape::Circle, MarkerShape::Square, MarkerShape::TriangleUp,
+                                            MarkerShape::Diamond, MarkerShape::TriangleDown};
+  return kShapes[(index / 5 + index) % 5];
+}
+
 Rgb paletteColor(std::size_t index) {
   static constexpr Rgb kTab10[] = {{31, 119, 180}, {255, 127, 14}, {44, 160, 44},  {214, 39, 40},
                                    {148, 103, 189}, {140, 86, 75},  {227, 119, 194}, {127, 127, 127},

@@ -276,15 +276,12 @@ SettingStats aggregate(const Setting& s, const std::vector<b::RunSpec>& runs, co
     p.label = s.name + " (" + (s.radius_m > 0 ? swarm::formatWith("%.0f%%", 100 * s.area_fraction) : std::string("points")) +
               (s.capped_target ? ", target capped)" : ")");
     // A radius and its capped twin: one colour and marker, solid and dashed (told apart in grey too).
-    constexpr swarm::render::MarkerShape kShapes[] = {
-        swarm::render::MarkerShape::Circle, swarm::render::MarkerShape::Square, swarm::render::MarkerShape::TriangleUp,
-        swarm::render::MarkerShape::Diamond, swarm::render::MarkerShape::TriangleDown};
     p.has_color = true;
     p.color = swarm::render::paletteColor(static_cast<std::size_t>(s.curve_color));
     p.has_style = true;
     p.dash_px = s.capped_target ? 14.0f : 0.0f;  // 5 x 2.5 line widths at the default 1280 x 720
     p.gap_px = s.capped_target ? 7.0f : 0.0f;
-    p.marker = kShapes[static_cast<std::size_t>(s.curve_color) % std::size(kShapes)];
+    p.marker = swarm::render::seriesMarker(static_cast<std::size_t>(s.curve_color));
     for (std::size_t i = 0; i < rows; ++i) {
       double sum = 0, lo = INFINITY, hi = -INFINITY;
       for (const auto* c : curves) sum += c->l2_error[i], lo = std::min(lo, c->l2_error[i]), hi = std::max(hi, c->l2_error[i]);

@@ -121,5 +121,14 @@ TEST(Colormaps, ViridisEndsAndPalette) {
   EXPECT_EQ(paletteColor(10), paletteColor(0));
 }
 
+// Series k and k + 5 share a dash pattern (and, from 10 on, a colour): their markers must differ,
+// and the five of each round of five are the five shapes.
+TEST(Colormaps, SeriesMarkersDifferInEachRoundOfFiveAndFiveApart) {
+  for (std::size_t k = 0; k < 30; ++k) {
+    EXPECT_NE(seriesMarker(k), seriesMarker(k + 5)) << k;
+    for (std::size_t j = k + 1; j < k / 5 * 5 + 5; ++j) EXPECT_NE(seriesMarker(k), seriesMarker(j)) << k << " " << j;
+  }
+}
+
 }  // namespace
 }  // namespace swarm::render

@@ -145,6 +145,9 @@ Image rasterizeScene(const Scene& scene);
 // Colour maps (exposed for tests and legends).
 Rgb viridis(double t);                 // t in [0, 1], clamped
 Rgb paletteColor(std::size_t index);   // fixed categorical palette (tab10)
+// The index-th series' marker: the five shapes in turn, each round of five shifted by one, so that
+// series five apart (which share a dash pattern) differ in shape.
+MarkerShape seriesMarker(std::size_t index);
 inline const Rgb kNoDataColor{235, 235, 235};
 
 }  // namespace swarm::render
