@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <stdexcept>
+#include <utility>
 
 namespace swarm::render {
 
@@ -437,6 +438,16 @@ void rasterizeScene(const Scene& scene, Image& out) {
       case MarkerShape::TriangleDown: {
         const float a[3] = {m.cx - r, m.cx + r, m.cx}, b[3] = {m.cy - r * 0.8f, m.cy - r * 0.8f, m.cy + r};
         fillTriangle(out, a, b, m.color);
+        break;
+      }
+      case MarkerShape::Plus: {
+        const float w = r / 3.0f;
+        for (const auto& [hx, hy] : {std::pair{r, w}, std::pair{w, r}}) {  // the two arms, as two triangles each
+          const float a[3] = {m.cx - hx, m.cx + hx, m.cx + hx}, b[3] = {m.cy - hy, m.cy - hy, m.cy + hy};
+          const float c[3] = {m.cx - hx, m.cx + hx, m.cx - hx}, d[3] = {m.cy - hy, m.cy + hy, m.cy + hy};
+          fillTriangle(out, a, b, m.color);
+          fillTriangle(out, c, d, m.color);
+        }
         break;
       }
     }

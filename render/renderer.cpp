@@ -324,6 +324,14 @@ struct Renderer::Impl {
         break;
       case MarkerShape::TriangleUp: pushTriangle(cx - r, cy + 0.8f * r, cx + r, cy + 0.8f * r, cx, cy - r, m.color); break;
       case MarkerShape::TriangleDown: pushTriangle(cx - r, cy - 0.8f * r, cx + r, cy - 0.8f * r, cx, cy + r, m.color); break;
+      case MarkerShape::Plus: {
+        const float a = r / 3.0f;  // the two arms, as two triangles each
+        pushTriangle(cx - r, cy - a, cx + r, cy - a, cx + r, cy + a, m.color);
+        pushTriangle(cx - r, cy - a, cx + r, cy + a, cx - r, cy + a, m.color);
+        pushTriangle(cx - a, cy - r, cx + a, cy - r, cx + a, cy + r, m.color);
+        pushTriangle(cx - a, cy - r, cx + a, cy + r, cx - a, cy + r, m.color);
+        break;
+      }
     }
   }
   void drawTriangles(GLint first, GLsizei count) {

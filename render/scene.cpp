@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <iterator>
 
 #include "panels.hpp"
 #include "raster.hpp"
@@ -371,9 +372,9 @@ Rgb viridis(double t) {
 }
 
 MarkerShape seriesMarker(std::size_t index) {
-  static constexpr MarkerShape kShapes[] = {MarkerShape::Circle, MarkerShape::Square, MarkerShape::TriangleUp,
-                                            MarkerShape::Diamond, MarkerShape::TriangleDown};
-  return kShapes[(index / 5 + index) % 5];
+  static constexpr MarkerShape kShapes[] = {MarkerShape::Circle,  MarkerShape::Square,       MarkerShape::TriangleUp,
+                                            MarkerShape::Diamond, MarkerShape::TriangleDown, MarkerShape::Plus};
+  return kShapes[index % std::size(kShapes)];
 }
 
 Rgb paletteColor(std::size_t index) {

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstring>
 #include <stdexcept>
+#include <utility>
 
 #include "raster.hpp"
 #include "swarm/render/png_writer.hpp"
@@ -177,6 +178,11 @@ std::string sceneToSvg(const Scene& scene, const SvgOptions& options) {
       case MarkerShape::TriangleDown:
         svg += "<polygon points=\"" + number(x - r) + "," + number(y - 0.8 * r) + " " + number(x + r) + "," +
                number(y - 0.8 * r) + " " + number(x) + "," + number(y + r) + fill;
+        break;
+      case MarkerShape::Plus:
+        for (const auto& [hx, hy] : {std::pair{r, r / 3}, std::pair{r / 3, r}})  // the two arms
+          svg += "<rect x=\"" + number(x - hx) + "\" y=\"" + number(y - hy) + "\" width=\"" + number(2 * hx) +
+                 "\" height=\"" + number(2 * hy) + fill;
         break;
     }
   }

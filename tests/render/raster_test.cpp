@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdint>
+#include <vector>
+
 namespace swarm::render {
 namespace {
 
@@ -34,6 +37,35 @@ TEST(Raster, TextLeavesInk) {
   for (std::size_t i = 0; i < img.rgb.size(); i += 3) dark += img.rgb[i] < 128;
   EXPECT_GT(dark, 40);
   EXPECT_GT(Font::shared().measure("abc", 20), 20.0f);
+}
+
+// Each marker shape, 20 px wide at (20, 20): ink at its centre and none beyond its box; the six
+// pictures all differ; the square fills its corner, the plus its arms and nothing between them.
+TEST(Raster, MarkerShapesFillTheirOwnOutline) {
+  const auto inked = [](const Image& img, int x, int y) { return img.rgb[static_cast<std::size_t>((y * 40 + x) * 3)] < 128; };
+  std::vector<std::vector<std::uint8_t>> pictures;
+  for (const MarkerShape shape : {MarkerShape::Circle, MarkerShape::Square, MarkerShape::TriangleUp, MarkerShape::Diamond,
+                                  MarkerShape::TriangleDown, MarkerShape::Plus}) {
+    Scene scene;
+    scene.width = 40;
+    scene.height = 40;
+    scene.markers.push_back({20, 20, 20, shape, {0, 0, 0}});
+    const Image img = rasterizeScene(scene);
+    const int s = static_cast<int>(shape);
+    EXPECT_TRUE(inked(img, 20, 20)) << s;
+    EXPECT_FALSE(inked(img, 20, 33)) << s;  // below the box
+    EXPECT_FALSE(inked(img, 33, 20)) << s;  // right of it
+    for (const auto& other : pictures) EXPECT_NE(other, img.rgb) << s;
+    pictures.push_back(img.rgb);
+    if (shape == MarkerShape::Square || shape == MarkerShape::Circle) {
+      EXPECT_EQ(inked(img, 28, 28), shape == MarkerShape::Square) << "the corner, " << s;
+    }
+    if (shape == MarkerShape::Plus) {
+      EXPECT_TRUE(inked(img, 28, 20));
+      EXPECT_TRUE(inked(img, 20, 12));
+      EXPECT_FALSE(inked(img, 25, 25)) << "between the arms";
+    }
+  }
 }
 
 }  // namespace

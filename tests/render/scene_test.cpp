@@ -122,11 +122,11 @@ TEST(Colormaps, ViridisEndsAndPalette) {
 }
 
 // Series k and k + 5 share a dash pattern (and, from 10 on, a colour): their markers must differ,
-// and the five of each round of five are the five shapes.
-TEST(Colormaps, SeriesMarkersDifferInEachRoundOfFiveAndFiveApart) {
+// and so must those of any six series in a row.
+TEST(Colormaps, SeriesMarkersDifferSixInARowAndFiveApart) {
   for (std::size_t k = 0; k < 30; ++k) {
     EXPECT_NE(seriesMarker(k), seriesMarker(k + 5)) << k;
-    for (std::size_t j = k + 1; j < k / 5 * 5 + 5; ++j) EXPECT_NE(seriesMarker(k), seriesMarker(j)) << k << " " << j;
+    for (std::size_t j = k + 1; j < k + 6; ++j) EXPECT_NE(seriesMarker(k), seriesMarker(j)) << k << " " << j;
   }
 }
 

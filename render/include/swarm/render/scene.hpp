@@ -78,7 +78,7 @@ struct Band {
   float alpha = 0.16f;
 };
 
-enum class MarkerShape { Circle, Square, TriangleUp, Diamond, TriangleDown };
+enum class MarkerShape { Circle, Square, TriangleUp, Diamond, TriangleDown, Plus };  // Plus: arms r / 3 thick
 
 // A plot marker (curves told apart without colour), centred at (cx, cy), size = its width.
 struct Marker {
@@ -145,8 +145,8 @@ Image rasterizeScene(const Scene& scene);
 // Colour maps (exposed for tests and legends).
 Rgb viridis(double t);                 // t in [0, 1], clamped
 Rgb paletteColor(std::size_t index);   // fixed categorical palette (tab10)
-// The index-th series' marker: the five shapes in turn, each round of five shifted by one, so that
-// series five apart (which share a dash pattern) differ in shape.
+// The index-th series' marker: the six shapes in turn, so that six series in a row, and series five
+// apart (which share a dash pattern), differ in shape.
 MarkerShape seriesMarker(std::size_t index);
 inline const Rgb kNoDataColor{235, 235, 235};
 
