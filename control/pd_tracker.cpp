@@ -1,5 +1,6 @@
 #include <swarm/control/pd_tracker.hpp>
 
+#include <swarm/common/clamp_length.hpp>
 #include <swarm/common/parallel.hpp>
 
 #include <cmath>
@@ -24,13 +25,7 @@ void computeTrackerForces(const PdGains& gains, const ScalarArray& mass_kg,
       const double ey = v_ref_m_per_s(i, 1) - v_m_per_s(i, 1);
       double fx = mass_kg[i] * (gains.kp_per_s * ex + kd_over_h * (ex - state.previous_error_m_per_s(i, 0)));
       double fy = mass_kg[i] * (gains.kp_per_s * ey + kd_over_h * (ey - state.previous_error_m_per_s(i, 1)));
-      // Squared comparison (no std::hypot): the square root only for saturated robots.
-      const double magnitude_squared = fx * fx + fy * fy;
-      if (magnitude_squared > max_force_N[i] * max_force_N[i]) {
-        const double shrink = max_force_N[i] / std::sqrt(magnitude_squared);
-        fx *= shrink;
-        fy *= shrink;
-      }
+      clampLength(fx, fy, max_force_N[i]);
       forces_out(i, 0) = fx;
       forces_out(i, 1) = fy;
       state.previous_error_m_per_s(i, 0) = ex;

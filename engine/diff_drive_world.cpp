@@ -1,6 +1,7 @@
 #include "box2d_bodies.hpp"
 #include "internal.hpp"
 
+#include <swarm/common/clamp_length.hpp>
 #include <swarm/engine/diff_drive_world.hpp>
 #include <swarm/engine/placement.hpp>
 
@@ -260,13 +261,7 @@ void DiffDriveWorld::step(const PointArray& wheel_speeds, int substeps) {
       const double m = w.description.robots[i].mass_kg;
       const double u = v.x * f0.c + v.y * f0.s;
       double jx = m * (u * f1.c - v.x), jy = m * (u * f1.s - v.y);
-      const double squared = jx * jx + jy * jy;
-      if (squared > largest_impulse * largest_impulse) {
-        const double scale_down = largest_impulse / std::sqrt(squared);
-        jx *= scale_down;
-        jy *= scale_down;
-        ++sliding;
-      }
+      sliding += clampLength(jx, jy, largest_impulse) ? 1 : 0;
       b->ApplyLinearImpulseToCenter(b2Vec2(static_cast<float>(jx), static_cast<float>(jy)), false);
     }
     w.sliding = sliding;

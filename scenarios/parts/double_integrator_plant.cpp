@@ -5,6 +5,7 @@
 // collisions. Noise: a velocity kick per substep and axis of std (k + c) sqrt(2 sigma h). A kick dv
 // moves a free robot by h dv sum_j (1 - (k + c) h)^j = dv / (k + c) in total, so the long-run
 // displacement variance is 2 sigma h per substep and axis: MSD = 4 sigma t, as the paper's robots.
+#include <swarm/common/clamp_length.hpp>
 #include <swarm/common/rng.hpp>
 #include <swarm/scenario/builtin_parts.hpp>
 #include <swarm/scenario/registry.hpp>
@@ -71,13 +72,7 @@ class DoubleIntegratorPlant final : public Plant {
         }
         double ux = c * targets(i, 0) + k * (targets(i, 0) - v(i, 0));
         double uy = c * targets(i, 1) + k * (targets(i, 1) - v(i, 1));
-        const double magnitude_squared = ux * ux + uy * uy;
-        if (magnitude_squared > a_max * a_max) {
-          const double shrink = a_max / std::sqrt(magnitude_squared);
-          ux *= shrink;
-          uy *= shrink;
-          ++limited;
-        }
+        limited += clampLength(ux, uy, a_max) ? 1 : 0;
         state.forces_N(i, 0) = mass_kg_(i) * ux;
         state.forces_N(i, 1) = mass_kg_(i) * uy;
         v(i, 0) += h_ * (ux - c * v(i, 0)) + kick_m_per_s_ * rng_.normal();
