@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <ctime>
 #include <limits>
 #include <mutex>
@@ -82,6 +83,50 @@ struct Export {
   int dest;  // a strip that needs the robot: its new owner, or one that holds its ghost
 };
 
+// A strip's counters, as the rank that steps it last reported them (synchronise).
+struct StripCounters {
+  std::int64_t migrations = 0, rebalance_moves = 0, ghosts_created = 0;
+  double step_s = 0.0, exchange_s = 0.0, cpu_s = 0.0, step_cpu_s = 0.0;
+};
+
+// Messages between ranks: plain values appended to a reused buffer (same build on every rank).
+class ByteWriter {
+ public:
+  explicit ByteWriter(Bytes& bytes) : bytes_(bytes) {}
+  template <class T>
+  void put(const T& value) {
+    const std::size_t at = bytes_.size();
+    bytes_.resize(at + sizeof(T));
+    std::memcpy(bytes_.data() + at, &value, sizeof(T));
+  }
+  std::size_t size() const { return bytes_.size(); }
+
+ private:
+  Bytes& bytes_;
+};
+
+class ByteReader {
+ public:
+  ByteReader(const Bytes& bytes, std::size_t begin, std::size_t end) : bytes_(bytes), at_(begin), end_(end) {}
+  template <class T>
+  T get() {
+    if (at_ + sizeof(T) > end_)
+      throw ContractError("PartitionedWorld: a message from another rank ends early (" + std::to_string(end_) + " bytes)");
+    T value;
+    std::memcpy(&value, bytes_.data() + at_, sizeof(T));
+    at_ += sizeof(T);
+    return value;
+  }
+  bool done() const { return at_ == end_; }
+
+ private:
+  const Bytes& bytes_;
+  std::size_t at_, end_;
+};
+
+// A halo record's destination strip, with this bit set for a migrant (it carries the caller's row).
+constexpr std::int32_t kMigrantBit = 0x40000000;
+
 }  // namespace
 
 struct PartitionedWorld::Impl {
@@ -121,11 +166,25 @@ struct PartitionedWorld::Impl {
   b2Body* withType(Region& g, b2Body* body, int id, b2BodyType type, bool ghost);
   void exchange(int q);
   void applyForces(int q, const PointArray& forces_N, double substep_s);
+  void storeState(int id, const BodyState& s, std::vector<BodyState>& out);
   void copyOut(int q);
   void substep(int q, const PointArray& forces_N, double substep_s);
   void rebalanceIfNeeded();
   void chooseCuts(const std::vector<BodyState>& state);
+  void stripContacts(int q, int& touching, float& deepest, std::vector<std::int32_t>* deferred) const;
+  float crossOverlap(int a, int b) const;
   void updateContacts();
+  std::size_t ownedCount(int q) const { return ranks != nullptr ? static_cast<std::size_t>(strip_owned[q]) : regions[q]->owned.size(); }
+  bool isLocal(int q) const { return q >= first_local && q < end_local; }
+
+  // Across ranks.
+  void distributedSubstep(const PointArray& forces_N, double substep_s);
+  void sendAndReceiveExports(const PointArray& forces_N);
+  void unpackExports(int from_rank, const Bytes& message, int carried_columns);
+  void gather(bool everything);
+  void unpackGathered(bool everything, int touching, float deepest);
+  void throwIfAnyRankFailed(const std::vector<char>& failed);
+  void communicated(Clock::time_point since) { stats.communication_wall_s += secondsSince(since); }
 
   WorldDescription description;
   PartitionOptions options;
@@ -153,6 +212,31 @@ struct PartitionedWorld::Impl {
   ContactStats contacts;
   bool contacts_stale = true;
   PartitionStats stats;
+
+  // Across ranks (ranks != nullptr): this rank steps strips [first_local, end_local).
+  StripExchange* ranks = nullptr;
+  int rank = 0, rank_count = 1, first_local = 0, end_local = 1;
+  std::vector<int> rank_of_strip;       // K
+  std::vector<int> near_peers;          // ranks with a strip within 2 of one of this rank's
+  std::vector<int> all_peers;           // every other rank: after a rebalance any strip may send to any
+  std::vector<int> peer_slot;           // rank -> index in the peer list in use, or -1
+  std::vector<std::int64_t> strip_owned;  // robots owned by each strip after the last substep
+  PointArray* carried = nullptr;        // the caller's rows that move with a migrant
+  PointArray remote_forces_N;           // N x 2: forces of the robots received this substep
+  std::vector<char> from_remote;        // N: received this substep (its force is remote_forces_N's)
+  std::vector<int> received_ids;
+  std::vector<std::vector<int>> remote_incoming;  // per strip: robots other ranks export to it
+  std::vector<Bytes> send_buffers, receive_buffers;
+  std::vector<std::int64_t> reduction;  // K owned counts, R failure flags, ghosts
+  Bytes gather_mine, gather_all;
+  std::vector<std::size_t> gather_offsets;
+  std::vector<std::int32_t> deferred_pairs, all_deferred_pairs;  // (a, b) across a cut, overlap after the gather
+  std::vector<StripCounters> strip_counters;  // remote strips' counters, as of the last synchronise
+  std::int64_t ghosts_everywhere = 0;         // ghost bodies in all strips after the last substep
+  std::exception_ptr local_failure;
+  bool peer_failed = false;  // a failure seen in a collective before the substep's sum
+  bool stopped = false;      // a rank failed: the world is not usable any more
+  std::vector<char> failed_ranks;
 };
 
 // -- construction helpers ------------------------------------------------------------------------
@@ -276,10 +360,11 @@ void PartitionedWorld::Impl::exchange(int q) {
   const std::vector<BodyState>& state = states[current];
   g.incoming.clear();
   for (int s = std::max(0, q - reach); s <= std::min(k - 1, q + reach); ++s) {
-    if (s == q) continue;
+    if (s == q || !isLocal(s)) continue;
     for (const Export& e : regions[s]->exports[current])
       if (e.dest == q) g.incoming.push_back(e.id);
   }
+  if (ranks != nullptr) g.incoming.insert(g.incoming.end(), remote_incoming[q].begin(), remote_incoming[q].end());
   std::sort(g.incoming.begin(), g.incoming.end());
 
   g.owned_next.clear();
@@ -299,6 +384,13 @@ void PartitionedWorld::Impl::exchange(int q) {
     a += was_owned;
     b += was_ghost;
     c += exported;
+    if (!was_owned && !exported) {
+      // A ghost that no strip exports here any more: not in q and beyond the margin (its owner
+      // exports it to every strip within it, and to q if it entered q). Its state is not read: across
+      // ranks this rank may not hold it.
+      g.world.DestroyBody(body);
+      continue;
+    }
     const double x = along(state[id]);
     if (stripOf(x) == q) {
       if (body == nullptr) {
@@ -348,10 +440,12 @@ void PartitionedWorld::Impl::applyForces(int q, const PointArray& forces_N, doub
   Region& g = *regions[q];
   const double sigma = description.noise.sigma_m2_per_s;
   const double noise_per_gain = std::sqrt(2.0 * sigma / substep_s);  // m/s
+  const bool remote = ranks != nullptr;  // a robot received from another rank has its owner's force
   const auto push = [&](const Member& m) {
     if (frozen[m.id]) return;
-    double fx = forces_N(m.id, 0);
-    double fy = forces_N(m.id, 1);
+    const PointArray& f = remote && from_remote[m.id] ? remote_forces_N : forces_N;
+    double fx = f(m.id, 0);
+    double fy = f(m.id, 1);
     if (sigma > 0.0) {
       const double noise_std_N = noise_gain_kg_per_s[m.id] * noise_per_gain;
       double nx = 0.0, ny = 0.0;
@@ -366,19 +460,24 @@ void PartitionedWorld::Impl::applyForces(int q, const PointArray& forces_N, doub
     if (m.body->GetType() == b2_dynamicBody && !m.heavy) push(m);
 }
 
+// A robot's state, and its position and velocity in scenario units from it (the same numbers on
+// the rank that stepped it and on every rank it is gathered to).
+void PartitionedWorld::Impl::storeState(int id, const BodyState& s, std::vector<BodyState>& out) {
+  const double inv_scale = 1.0 / scale;
+  out[id] = s;
+  positions_m(id, 0) = frame.centre_m.x() + s.px * inv_scale;
+  positions_m(id, 1) = frame.centre_m.y() + s.py * inv_scale;
+  velocities_m_per_s(id, 0) = s.vx * inv_scale;
+  velocities_m_per_s(id, 1) = s.vy * inv_scale;
+}
+
 void PartitionedWorld::Impl::copyOut(int q) {
   Region& g = *regions[q];
   std::vector<BodyState>& out = states[1 - current];
-  const double inv_scale = 1.0 / scale;
-  const Vec2& centre_m = frame.centre_m;
   for (const Member& m : g.owned) {
     const b2Vec2& p = m.body->GetPosition();
     const b2Vec2& v = m.body->GetLinearVelocity();
-    out[m.id] = BodyState{p.x, p.y, m.body->GetAngle(), v.x, v.y, m.body->GetAngularVelocity()};
-    positions_m(m.id, 0) = centre_m.x() + p.x * inv_scale;
-    positions_m(m.id, 1) = centre_m.y() + p.y * inv_scale;
-    velocities_m_per_s(m.id, 0) = v.x * inv_scale;
-    velocities_m_per_s(m.id, 1) = v.y * inv_scale;
+    storeState(m.id, BodyState{p.x, p.y, m.body->GetAngle(), v.x, v.y, m.body->GetAngularVelocity()}, out);
   }
   computeExports(q, out, g.exports[1 - current]);
 }
@@ -424,18 +523,25 @@ void PartitionedWorld::Impl::chooseCuts(const std::vector<BodyState>& state) {
 
 void PartitionedWorld::Impl::rebalanceIfNeeded() {
   std::size_t largest = 0;
-  for (const auto& g : regions) largest = std::max(largest, g->owned.size());
+  for (int q = 0; q < k; ++q) largest = std::max(largest, ownedCount(q));
   const double excess = static_cast<double>(largest) - static_cast<double>(n) / k;
   if (excess <= std::max(options.rebalance_threshold * n / k, kRebalanceMinExcess)) return;
   const auto t0 = Clock::now();
   const std::vector<double> before = cuts;
+  if (ranks != nullptr) {
+    gather(false);  // the cuts come from every robot's position
+    if (peer_failed || local_failure) return;
+  }
   chooseCuts(states[current]);
   if (cuts == before) {  // the width limit holds the cuts where they are: nothing to gain
     stats.serial_s += secondsSince(t0);
     return;
   }
   // Exports for the new cuts from the current state; this once, from any strip.
-  defaultThreadPool().run(k, [this](int q) { computeExports(q, states[current], regions[q]->exports[current]); });
+  defaultThreadPool().run(end_local - first_local, [this](int i) {
+    const int q = first_local + i;
+    computeExports(q, states[current], regions[q]->exports[current]);
+  });
   reach = k;
   rebalanced = true;
   ++stats.rebalances;
@@ -444,34 +550,49 @@ void PartitionedWorld::Impl::rebalanceIfNeeded() {
 
 // -- contacts ----------------------------------------------------------------------------------
 
-void PartitionedWorld::Impl::updateContacts() {
-  int touching = 0;
-  float deepest = 0.0f;
-  const std::vector<BodyState>& state = states[current];
-  for (int q = 0; q < k; ++q) {
-    for (b2Contact* c = regions[q]->world.GetContactList(); c != nullptr; c = c->GetNext()) {
-      if (!c->IsTouching()) continue;
-      const std::uintptr_t ua = c->GetFixtureA()->GetBody()->GetUserData().pointer;
-      const std::uintptr_t ub = c->GetFixtureB()->GetBody()->GetUserData().pointer;
-      const int a = static_cast<int>(ua) - 1, b = static_cast<int>(ub) - 1;  // -1: walls and obstacles
-      const bool own_a = a >= 0 && owner[a] == q, own_b = b >= 0 && owner[b] == q;
-      if (a < 0 || b < 0 || (own_a && own_b)) {
-        if (own_a || own_b) {  // a robot of q against a static, or two robots of q
-          ++touching;
-          deepest = std::max(deepest, detail::contactPenetration(*c));
-        }
-        continue;
+// Across a cut: the overlap of the two owners' positions (each world moved only one of them).
+float PartitionedWorld::Impl::crossOverlap(int a, int b) const {
+  const BodyState& sa = states[current][a];
+  const BodyState& sb = states[current][b];
+  const float dx = sb.px - sa.px, dy = sb.py - sa.py;
+  const float radii = static_cast<float>((description.robots[a].radius_m + description.robots[b].radius_m) * scale);
+  return radii - std::sqrt(dx * dx + dy * dy);
+}
+
+// Strip q's touching pairs. owner[id] == q exactly for q's robots (across ranks too: a robot that
+// leaves for another rank's strip is marked so when it is sent). deferred: across ranks, the pairs
+// across a cut, whose overlap needs the other owner's state (evaluated after the gather).
+void PartitionedWorld::Impl::stripContacts(int q, int& touching, float& deepest, std::vector<std::int32_t>* deferred) const {
+  for (b2Contact* c = regions[q]->world.GetContactList(); c != nullptr; c = c->GetNext()) {
+    if (!c->IsTouching()) continue;
+    const std::uintptr_t ua = c->GetFixtureA()->GetBody()->GetUserData().pointer;
+    const std::uintptr_t ub = c->GetFixtureB()->GetBody()->GetUserData().pointer;
+    const int a = static_cast<int>(ua) - 1, b = static_cast<int>(ub) - 1;  // -1: walls and obstacles
+    const bool own_a = a >= 0 && owner[a] == q, own_b = b >= 0 && owner[b] == q;
+    if (a < 0 || b < 0 || (own_a && own_b)) {
+      if (own_a || own_b) {  // a robot of q against a static, or two robots of q
+        ++touching;
+        deepest = std::max(deepest, detail::contactPenetration(*c));
       }
-      if (!(own_a || own_b) || owner[std::min(a, b)] != q) continue;  // ghost-ghost, or counted by the other strip
-      // Across a cut: the overlap of the two owners' positions (each world moved only one of them).
-      const BodyState& sa = state[a];
-      const BodyState& sb = state[b];
-      const float dx = sb.px - sa.px, dy = sb.py - sa.py;
-      const float radii = static_cast<float>((description.robots[a].radius_m + description.robots[b].radius_m) * scale);
-      ++touching;
-      deepest = std::max(deepest, radii - std::sqrt(dx * dx + dy * dy));
+      continue;
+    }
+    if (!(own_a || own_b) || owner[std::min(a, b)] != q) continue;  // ghost-ghost, or counted by the other strip
+    ++touching;
+    if (deferred != nullptr) {
+      deferred->push_back(a);
+      deferred->push_back(b);
+    } else {
+      deepest = std::max(deepest, crossOverlap(a, b));
     }
   }
+}
+
+void PartitionedWorld::Impl::updateContacts() {
+  if (ranks != nullptr)
+    throw ContractError("PartitionedWorld across ranks: contacts are those of the last synchronise(); call it after step()");
+  int touching = 0;
+  float deepest = 0.0f;
+  for (int q = 0; q < k; ++q) stripContacts(q, touching, deepest, nullptr);
   contacts.touching_pairs = touching;
   contacts.max_penetration_m = deepest * (1.0 / scale);
   contacts_stale = false;
@@ -493,6 +614,11 @@ PartitionedWorld::PartitionedWorld(const WorldDescription& description, const Po
                      " diameters: must be finite and >= 1 (a ghost must exist wherever it can touch)");
   if (!(options.rebalance_threshold > 0.0))
     throw InputError("rebalance threshold = " + formatNumber(options.rebalance_threshold) + ": must be > 0");
+  if (options.ranks != nullptr && options.ranks->ranks() > options.regions)
+    throw InputError("physics-regions = " + std::to_string(options.regions) + " across " +
+                     std::to_string(options.ranks->ranks()) + " ranks: each rank steps at least one strip (allowed " +
+                     std::to_string(options.ranks->ranks()) + " to " + std::to_string(max_regions) +
+                     " here, or fewer ranks)");
   initialiseBox2dContactTable();
 
   impl_ = std::make_unique<Impl>(description, noise_seed, options);
@@ -523,10 +649,41 @@ PartitionedWorld::PartitionedWorld(const WorldDescription& description, const Po
   }
   w.chooseCuts(w.states[0]);
 
-  // Each strip builds its statics, then its robots and ghosts in id order.
+  w.end_local = w.k;
+  if (options.ranks != nullptr) {
+    // Rank r steps strips [r K / R, (r + 1) K / R); every rank holds every robot's starting state.
+    w.ranks = options.ranks;
+    w.rank = w.ranks->rank();
+    w.rank_count = w.ranks->ranks();
+    const auto first = [&w](int r) { return static_cast<int>(static_cast<long long>(r) * w.k / w.rank_count); };
+    w.first_local = first(w.rank);
+    w.end_local = first(w.rank + 1);
+    w.rank_of_strip.resize(w.k);
+    for (int r = 0; r < w.rank_count; ++r)
+      for (int q = first(r); q < first(r + 1); ++q) w.rank_of_strip[q] = r;
+    for (int r = 0; r < w.rank_count; ++r) {
+      if (r == w.rank) continue;
+      w.all_peers.push_back(r);
+      if (first(r) <= w.end_local - 1 + 2 && first(r + 1) - 1 >= w.first_local - 2) w.near_peers.push_back(r);
+    }
+    w.peer_slot.assign(w.rank_count, -1);
+    w.strip_owned.assign(w.k, 0);
+    w.remote_forces_N.setZero(w.n, 2);
+    w.from_remote.assign(w.n, 0);
+    w.received_ids.reserve(static_cast<std::size_t>(std::min(w.n, 4096)));
+    w.remote_incoming.resize(w.k);
+    w.strip_counters.resize(w.k);
+    w.failed_ranks.assign(w.rank_count, 0);
+    for (int i = 0; i < w.n; ++i) w.storeState(i, w.states[0][i], w.states[1]);  // copyOut rewrites its own
+  }
+
+  // Each strip builds its statics, then its robots and ghosts in id order (across ranks, this
+  // rank's strips only; the others stay empty here).
   const std::size_t per_region = static_cast<std::size_t>(w.n / w.k);
   for (int q = 0; q < w.k; ++q) {
-    auto g = std::make_unique<Impl::Region>();
+    w.regions.push_back(std::make_unique<Impl::Region>());
+    if (!w.isLocal(q)) continue;
+    Impl::Region* g = w.regions.back().get();
     g->world.SetAllowSleeping(false);
     g->statics = detail::buildStatics(g->world, description, w.frame, w.k > 1 ? kWallPiecesInStrips : 1);
     const std::size_t owned_capacity = std::min<std::size_t>(w.n, 2 * per_region + 64);
@@ -538,17 +695,18 @@ PartitionedWorld::PartitionedWorld(const WorldDescription& description, const Po
     g->ghosts_next.reserve(band_capacity);
     g->incoming.reserve(2 * band_capacity);
     for (auto& e : g->exports) e.reserve(2 * band_capacity);
-    w.regions.push_back(std::move(g));
   }
   for (int i = 0; i < w.n; ++i) {
     const double x = w.along(w.states[0][i]);
     const int c = w.stripOf(x);
     w.owner[i] = c;
-    w.regions[c]->owned.push_back({i, nullptr});
+    if (w.ranks != nullptr) ++w.strip_owned[c];
+    if (w.isLocal(c)) w.regions[c]->owned.push_back({i, nullptr});
     for (int t = 0; t < w.k; ++t)
-      if (t != c && w.distanceToStrip(x, t) < w.margin) w.regions[t]->ghosts.push_back({i, nullptr});
+      if (t != c && w.isLocal(t) && w.distanceToStrip(x, t) < w.margin) w.regions[t]->ghosts.push_back({i, nullptr});
   }
-  defaultThreadPool().run(w.k, [&w](int q) {
+  defaultThreadPool().run(w.end_local - w.first_local, [&w](int i) {
+    const int q = w.first_local + i;
     Impl::Region& g = *w.regions[q];
     std::size_t a = 0, b = 0;  // create in id order across both lists
     while (a < g.owned.size() || b < g.ghosts.size()) {
@@ -571,6 +729,9 @@ PartitionedWorld::PartitionedWorld(const WorldDescription& description, const Po
   w.stats.region_exchange_s.assign(w.k, 0.0);
   w.stats.region_cpu_s.assign(w.k, 0.0);
   w.stats.region_step_cpu_s.assign(w.k, 0.0);
+  w.stats.ranks = w.rank_count;
+  w.stats.rank_traffic.assign(w.rank_count, RankTraffic{});
+  if (w.ranks != nullptr) w.contacts_stale = false;  // no contacts before the first step (Box2D finds them in Step)
 }
 
 PartitionedWorld::~PartitionedWorld() = default;
@@ -588,7 +749,12 @@ void PartitionedWorld::step(const PointArray& forces_N, double substep_s, int su
     throw ContractError("PartitionedWorld::step substep_s = " + formatNumber(substep_s) + " s: must be finite and > 0");
   if (substeps < 0)
     throw ContractError("PartitionedWorld::step substeps = " + std::to_string(substeps) + ": must be >= 0");
+  if (w.stopped) throw ContractError("PartitionedWorld::step after a rank failed");
   for (int s = 0; s < substeps; ++s) {
+    if (w.ranks != nullptr) {
+      w.distributedSubstep(forces_N, substep_s);
+      continue;
+    }
     if (w.k > 1) w.rebalanceIfNeeded();
     const auto t0 = Clock::now();
     defaultThreadPool().run(w.k, [&](int q) { w.substep(q, forces_N, substep_s); });
@@ -613,6 +779,265 @@ void PartitionedWorld::step(const PointArray& forces_N, double substep_s, int su
   w.contacts_stale = true;
 }
 
+// -- across ranks ----------------------------------------------------------------------------------
+
+// One substep of this rank's strips, with the same inputs as on threads: the robots other ranks
+// export to them arrive first (state, force, carried row), the counts every strip owns after it
+// are summed with every rank's failure flag.
+void PartitionedWorld::Impl::distributedSubstep(const PointArray& forces_N, double substep_s) {
+  if (k > 1) rebalanceIfNeeded();
+  sendAndReceiveExports(forces_N);
+  const auto t0 = Clock::now();
+  if (!local_failure && !peer_failed) {
+    try {
+      defaultThreadPool().run(end_local - first_local, [&](int i) { substep(first_local + i, forces_N, substep_s); });
+    } catch (...) {
+      local_failure = std::current_exception();
+    }
+  }
+  stats.parallel_wall_s += secondsSince(t0);
+  for (const int id : received_ids) from_remote[id] = 0;
+  received_ids.clear();
+  for (int q = first_local; q < end_local; ++q) remote_incoming[q].clear();
+
+  reduction.assign(static_cast<std::size_t>(k + rank_count + 1), 0);
+  double slowest_cpu_s = 0.0;
+  for (int q = first_local; q < end_local; ++q) {
+    reduction[q] = static_cast<std::int64_t>(regions[q]->owned.size());
+    reduction[k + rank_count] += static_cast<std::int64_t>(regions[q]->ghosts.size());
+    slowest_cpu_s = std::max(slowest_cpu_s, regions[q]->last_cpu_s);
+  }
+  reduction[k + rank] = local_failure ? 1 : 0;
+  const auto t1 = Clock::now();
+  ranks->sum(reduction);
+  communicated(t1);
+  stats.rank_traffic[rank].reduce_bytes += static_cast<std::int64_t>(reduction.size() * sizeof(std::int64_t));
+  for (int r = 0; r < rank_count; ++r) failed_ranks[r] = reduction[k + r] != 0 ? 1 : 0;
+  throwIfAnyRankFailed(failed_ranks);
+
+  current = 1 - current;
+  reach = 2;
+  rebalanced = false;
+  ++substep_index;
+  std::int64_t owned = 0;
+  for (int q = 0; q < k; ++q) owned += strip_owned[q] = reduction[q];
+  ghosts_everywhere = reduction[k + rank_count];
+  stats.critical_cpu_s += slowest_cpu_s;
+  if (owned != n)
+    throw ContractError("PartitionedWorld: " + std::to_string(owned) + " robots owned after substep " +
+                        std::to_string(substep_index) + ", need " + std::to_string(n));
+  stats.ghost_substeps += ghosts_everywhere;
+}
+
+// After a collective that told every rank the same flags: all throw, the failed rank its own
+// exception (also one found after the collective, which the others learn at the run's next meeting).
+void PartitionedWorld::Impl::throwIfAnyRankFailed(const std::vector<char>& failed) {
+  const auto first = std::find(failed.begin(), failed.end(), 1);
+  if (first == failed.end() && !local_failure) return;
+  stopped = true;
+  if (local_failure) std::rethrow_exception(local_failure);
+  throw RankFailed(static_cast<int>(first - failed.begin()));
+}
+
+// The exports of this rank's strips to another rank's, one message per peer rank: id, destination
+// (kMigrantBit for the new owner), the state after the last substep, the force of this substep,
+// and for a migrant its carried row. The receiver stores them where a neighbour strip of its own
+// would have left them. A robot sent to its new owner is marked as that strip's here.
+void PartitionedWorld::Impl::sendAndReceiveExports(const PointArray& forces_N) {
+  const std::vector<int>& peers = rebalanced ? all_peers : near_peers;
+  const std::vector<BodyState>& state = states[current];
+  const int carried_columns = carried != nullptr ? static_cast<int>(carried->cols()) : 0;
+  send_buffers.resize(peers.size());
+  receive_buffers.resize(peers.size());
+  for (std::size_t i = 0; i < peers.size(); ++i) {
+    peer_slot[peers[i]] = static_cast<int>(i);
+    send_buffers[i].clear();
+  }
+  try {
+    for (int q = first_local; q < end_local && !local_failure && !peer_failed; ++q) {
+      for (const Export& e : regions[q]->exports[current]) {
+        if (isLocal(e.dest)) continue;
+        const int slot = peer_slot[rank_of_strip[e.dest]];
+        if (slot < 0)
+          throw ContractError("PartitionedWorld: strip " + std::to_string(q) + " exports robot " + std::to_string(e.id) +
+                              " to strip " + std::to_string(e.dest) + ", out of the reach of rank " + std::to_string(rank));
+        const bool migrant = stripOf(along(state[e.id])) == e.dest;
+        ByteWriter out(send_buffers[slot]);
+        out.put<std::int32_t>(e.id);
+        out.put<std::int32_t>(e.dest | (migrant ? kMigrantBit : 0));
+        out.put(state[e.id]);
+        out.put(forces_N(e.id, 0));
+        out.put(forces_N(e.id, 1));
+        if (migrant) {
+          for (int c = 0; c < carried_columns; ++c) out.put((*carried)(e.id, c));
+          owner[e.id] = e.dest;
+        }
+      }
+    }
+  } catch (...) {
+    local_failure = std::current_exception();
+  }
+  if (local_failure)
+    for (Bytes& b : send_buffers) b.clear();
+  std::int64_t bytes = 0;
+  for (const Bytes& b : send_buffers) bytes += static_cast<std::int64_t>(b.size());
+  stats.rank_traffic[rank].halo_bytes += bytes;
+  stats.rank_traffic[rank].halo_messages += static_cast<std::int64_t>(peers.size());
+  const auto t0 = Clock::now();
+  ranks->exchange(peers, send_buffers, receive_buffers);
+  communicated(t0);
+  for (std::size_t i = 0; i < peers.size(); ++i) peer_slot[peers[i]] = -1;
+  try {
+    for (std::size_t i = 0; i < peers.size(); ++i) unpackExports(peers[i], receive_buffers[i], carried_columns);
+  } catch (...) {
+    if (!local_failure) local_failure = std::current_exception();
+  }
+}
+
+void PartitionedWorld::Impl::unpackExports(int from_rank, const Bytes& message, int carried_columns) {
+  ByteReader in(message, 0, message.size());
+  while (!in.done()) {
+    const int id = in.get<std::int32_t>();
+    const std::int32_t dest_and_bit = in.get<std::int32_t>();
+    const int dest = dest_and_bit & ~kMigrantBit;
+    if (id < 0 || id >= n || !isLocal(dest))
+      throw ContractError("PartitionedWorld: rank " + std::to_string(from_rank) + " sent robot " + std::to_string(id) +
+                          " for strip " + std::to_string(dest) + " to rank " + std::to_string(rank));
+    states[current][id] = in.get<BodyState>();
+    remote_forces_N(id, 0) = in.get<double>();
+    remote_forces_N(id, 1) = in.get<double>();
+    if ((dest_and_bit & kMigrantBit) != 0)
+      for (int c = 0; c < carried_columns; ++c) (*carried)(id, c) = in.get<double>();
+    if (!from_remote[id]) {
+      from_remote[id] = 1;
+      received_ids.push_back(id);
+    }
+    remote_incoming[dest].push_back(id);
+  }
+}
+
+// Every rank's robots (id, state, by owning strip) to every rank; with `everything`, also the
+// strips' counters, this rank's traffic and its contacts (the pairs across a cut deferred until
+// every owner's state is here). The first word is this rank's failure flag.
+void PartitionedWorld::Impl::gather(bool everything) {
+  gather_mine.clear();
+  ByteWriter out(gather_mine);
+  out.put<std::int32_t>(local_failure ? 1 : 0);
+  int touching = 0;
+  float deepest = 0.0f;
+  if (!local_failure) {
+    for (int q = first_local; q < end_local; ++q) {
+      const Region& g = *regions[q];
+      out.put<std::int32_t>(static_cast<std::int32_t>(g.owned.size()));
+      for (const Member& m : g.owned) {
+        out.put<std::int32_t>(m.id);
+        out.put(states[current][m.id]);
+      }
+    }
+    if (everything) {
+      deferred_pairs.clear();
+      for (int q = first_local; q < end_local; ++q) {
+        const Region& g = *regions[q];
+        out.put(StripCounters{g.migrations, g.rebalance_moves, g.ghosts_created, g.step_s, g.exchange_s, g.cpu_s,
+                              g.step_cpu_s});
+        stripContacts(q, touching, deepest, &deferred_pairs);
+      }
+      out.put<std::int32_t>(touching);
+      out.put(deepest);
+      out.put<std::int32_t>(static_cast<std::int32_t>(deferred_pairs.size()));
+      for (const std::int32_t id : deferred_pairs) out.put(id);
+      RankTraffic& mine = stats.rank_traffic[rank];
+      mine.gather_bytes += static_cast<std::int64_t>(out.size() + sizeof(RankTraffic));
+      out.put(mine);
+    } else {
+      stats.rank_traffic[rank].gather_bytes += static_cast<std::int64_t>(out.size());
+    }
+  }
+  const auto t0 = Clock::now();
+  ranks->allgather(gather_mine, gather_all, gather_offsets);
+  communicated(t0);
+
+  std::fill(failed_ranks.begin(), failed_ranks.end(), 0);
+  for (int r = 0; r < rank_count; ++r) {
+    ByteReader in(gather_all, gather_offsets[r], gather_offsets[r + 1]);
+    failed_ranks[r] = in.get<std::int32_t>() != 0 ? 1 : 0;
+  }
+  if (std::find(failed_ranks.begin(), failed_ranks.end(), 1) != failed_ranks.end()) {
+    peer_failed = true;  // the substep's sum (or the synchronise, below) stops every rank
+    return;
+  }
+  try {
+    unpackGathered(everything, touching, deepest);
+  } catch (...) {
+    local_failure = std::current_exception();
+  }
+}
+
+void PartitionedWorld::Impl::unpackGathered(bool everything, int touching, float deepest) {
+  all_deferred_pairs.clear();
+  for (int r = 0; r < rank_count; ++r) {
+    ByteReader in(gather_all, gather_offsets[r], gather_offsets[r + 1]);
+    in.get<std::int32_t>();
+    const int first_strip = static_cast<int>(static_cast<long long>(r) * k / rank_count);
+    const int end_strip = static_cast<int>(static_cast<long long>(r + 1) * k / rank_count);
+    for (int q = first_strip; q < end_strip; ++q) {
+      const int count = in.get<std::int32_t>();
+      for (int j = 0; j < count; ++j) {
+        const int id = in.get<std::int32_t>();
+        const BodyState s = in.get<BodyState>();
+        if (id < 0 || id >= n) throw ContractError("PartitionedWorld: rank " + std::to_string(r) + " sent robot " + std::to_string(id));
+        if (r == rank) continue;
+        storeState(id, s, states[current]);
+        owner[id] = q;
+      }
+    }
+    if (!everything) continue;
+    for (int q = first_strip; q < end_strip; ++q) {
+      const StripCounters counters = in.get<StripCounters>();
+      if (r != rank) strip_counters[q] = counters;
+    }
+    touching += r == rank ? 0 : in.get<std::int32_t>();
+    if (r == rank) in.get<std::int32_t>();
+    const float their_deepest = in.get<float>();
+    deepest = std::max(deepest, their_deepest);
+    const int pair_ids = in.get<std::int32_t>();
+    for (int j = 0; j < pair_ids; ++j) all_deferred_pairs.push_back(in.get<std::int32_t>());
+    const RankTraffic traffic = in.get<RankTraffic>();
+    if (r != rank) stats.rank_traffic[r] = traffic;
+  }
+  if (!everything) return;
+  for (std::size_t j = 0; j + 1 < all_deferred_pairs.size(); j += 2)
+    deepest = std::max(deepest, crossOverlap(all_deferred_pairs[j], all_deferred_pairs[j + 1]));
+  contacts.touching_pairs = touching;
+  contacts.max_penetration_m = deepest * (1.0 / scale);
+  contacts_stale = false;
+}
+
+void PartitionedWorld::carryAcrossRanks(PointArray* per_robot) {
+  if (per_robot != nullptr && per_robot->rows() != impl_->n)
+    throw ContractError("PartitionedWorld::carryAcrossRanks: " + std::to_string(per_robot->rows()) + " rows, need " +
+                        std::to_string(impl_->n));
+  impl_->carried = per_robot;
+}
+
+void PartitionedWorld::synchronise() {
+  Impl& w = *impl_;
+  if (w.ranks == nullptr) return;
+  if (w.stopped) throw ContractError("PartitionedWorld::synchronise after a rank failed");
+  w.gather(true);
+  if (w.local_failure || w.peer_failed) w.throwIfAnyRankFailed(w.failed_ranks);
+}
+
+void PartitionedWorld::noteLocalFailure(std::exception_ptr error) {
+  Impl& w = *impl_;
+  if (!error) return;
+  if (w.ranks == nullptr) std::rethrow_exception(error);  // one process: nobody to tell
+  if (!w.local_failure) w.local_failure = error;
+}
+
+int PartitionedWorld::ranks() const { return impl_->rank_count; }
+bool PartitionedWorld::regionIsLocal(int region) const { return impl_->isLocal(region); }
+
 const PointArray& PartitionedWorld::positions() const { return impl_->positions_m; }
 const PointArray& PartitionedWorld::velocities() const { return impl_->velocities_m_per_s; }
 const ContactStats& PartitionedWorld::contacts() const {
@@ -628,13 +1053,16 @@ const PartitionStats& PartitionedWorld::stats() const {
   s.migrations = s.rebalance_moves = s.ghosts_created = 0;
   for (int q = 0; q < w.k; ++q) {
     const Impl::Region& g = *w.regions[q];
-    s.migrations += g.migrations;
-    s.rebalance_moves += g.rebalance_moves;
-    s.ghosts_created += g.ghosts_created;
-    s.region_step_s[q] = g.step_s;
-    s.region_exchange_s[q] = g.exchange_s;
-    s.region_cpu_s[q] = g.cpu_s;
-    s.region_step_cpu_s[q] = g.step_cpu_s;
+    const StripCounters c = w.isLocal(q) ? StripCounters{g.migrations, g.rebalance_moves, g.ghosts_created, g.step_s,
+                                                         g.exchange_s, g.cpu_s, g.step_cpu_s}
+                                         : w.strip_counters[q];  // as the other rank last reported it
+    s.migrations += c.migrations;
+    s.rebalance_moves += c.rebalance_moves;
+    s.ghosts_created += c.ghosts_created;
+    s.region_step_s[q] = c.step_s;
+    s.region_exchange_s[q] = c.exchange_s;
+    s.region_cpu_s[q] = c.cpu_s;
+    s.region_step_cpu_s[q] = c.step_cpu_s;
   }
   s.cuts_m.clear();
   for (int j = 1; j < w.k; ++j) s.cuts_m.push_back(w.cuts[j] / w.scale + (w.axis == 0 ? w.frame.centre_m.x() : w.frame.centre_m.y()));
@@ -679,6 +1107,7 @@ int PartitionedWorld::regionOf(int robot) const {
 }
 
 int PartitionedWorld::ghostCount() const {
+  if (impl_->ranks != nullptr) return static_cast<int>(impl_->ghosts_everywhere);
   std::size_t ghosts = 0;
   for (const auto& g : impl_->regions) ghosts += g->ghosts.size();
   return static_cast<int>(ghosts);

@@ -24,6 +24,7 @@ add_library(swarm_scenario
   run_directory.cpp
   presets.cpp
   builtin_parts.cpp
+  ranks.cpp
   version.cpp
 )
 add_dependencies(swarm_scenario swarm_version)
@@ -38,9 +39,24 @@ target_include_directories(swarm_scenario PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRE
 target_link_libraries(swarm_scenario PUBLIC swarm_engine swarm_control swarm_render
   PRIVATE swarm_warnings PkgConfig::TOMLPP)
 
+# MPI: `sweep` spreads its runs over ranks, and a scenario program runs one run across ranks
+# (scenarios/ranks.hpp; the transport in mpi/, linked into the programs, registers itself).
+find_package(MPI COMPONENTS CXX QUIET)
+option(SWARM_WITH_MPI "Build sweep and the scenario programs with MPI (runs over mpirun ranks)" ${MPI_CXX_FOUND})
+if(SWARM_WITH_MPI)
+  if(NOT MPI_CXX_FOUND)
+    message(FATAL_ERROR "SWARM_WITH_MPI is ON but no MPI C++ library was found (apt-get install libopenmpi-dev)")
+  endif()
+  add_library(swarm_mpi_ranks OBJECT mpi/mpi_ranks.cpp)
+  target_link_libraries(swarm_mpi_ranks PUBLIC swarm_scenario MPI::MPI_CXX PRIVATE swarm_warnings)
+endif()
+
 function(swarm_add_scenario name)
   add_executable(${name} apps/${name}.cpp)
   target_link_libraries(${name} PRIVATE swarm_scenario swarm_warnings)
+  if(SWARM_WITH_MPI)
+    target_link_libraries(${name} PRIVATE swarm_mpi_ranks)
+  endif()
 endfunction()
 # The built-in scenarios (presets.cpp, docs/scenarios.md).
 swarm_add_scenario(transport)
@@ -69,12 +85,7 @@ add_dependencies(distributed transport)
 # The scenario executables a batch runs are looked up next to it: build them along.
 add_dependencies(sweep transport)
 add_dependencies(robustness transport)
-find_package(MPI COMPONENTS CXX QUIET)
-option(SWARM_WITH_MPI "Build sweep with MPI support (distributes runs over mpirun ranks)" ${MPI_CXX_FOUND})
 if(SWARM_WITH_MPI)
-  if(NOT MPI_CXX_FOUND)
-    message(FATAL_ERROR "SWARM_WITH_MPI is ON but no MPI C++ library was found (apt-get install libopenmpi-dev)")
-  endif()
   target_link_libraries(sweep PRIVATE MPI::MPI_CXX)
   target_compile_definitions(sweep PRIVATE SWARM_WITH_MPI)
 endif()

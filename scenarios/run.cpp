@@ -2,6 +2,7 @@
 
 #include <swarm/render/render.hpp>
 #include <swarm/scenario/outputs.hpp>
+#include <swarm/scenario/ranks.hpp>
 #include <swarm/scenario/recorder.hpp>
 #include <swarm/scenario/registry.hpp>
 #include <swarm/scenario/run_directory.hpp>
@@ -211,6 +212,7 @@ void runInDirectory(const ScenarioDefinition& definition, const ScenarioConfig& 
       config, definition.make_obstacles ? definition.make_obstacles(config) : std::vector<engine::Obstacle>{});
   Simulation& simulation = *shared;
   if (setup) setup(shared);
+  requirePhysicsAcrossRanks(simulation.model().parts.plant);
   for (const auto& warning : simulation.warnings()) std::fprintf(stderr, "%s: warning: %s\n", definition.name.c_str(), warning.c_str());
   const std::size_t warnings_printed = simulation.warnings().size();
 
@@ -225,18 +227,21 @@ void runInDirectory(const ScenarioDefinition& definition, const ScenarioConfig& 
   auto t0 = Clock::now();
   recorder.observe();
   outcome.outputs_seconds += std::chrono::duration<double>(Clock::now() - t0).count();
+  // Across ranks the stop check is the ranks' meeting after each period (ranks.hpp).
+  RankMeetings* const ranks = runMeetings();
+  int ranks_signal = ranks != nullptr ? ranks->start(configFingerprint(config)) : 0;
   try {
     while (simulation.state().steps < total_steps) {
-      if (stop_signal != nullptr && stop_signal->load() != 0) {
+      if (const int signal = ranks != nullptr ? ranks_signal : stop_signal != nullptr ? stop_signal->load() : 0; signal != 0) {
         result.interrupted = true;
-        result.signal_number = stop_signal->load();
+        result.signal_number = signal;
         break;
       }
       try {
         simulation.advance();
       } catch (const StopRequested& stop) {  // a long period abandoned midway
         result.interrupted = true;
-        result.signal_number = stop.signalNumber();
+        result.signal_number = ranks != nullptr ? ranks->stopped(stop.signalNumber()) : stop.signalNumber();
         outcome.stopped_mid_period = true;
         break;
       }
@@ -248,6 +253,7 @@ void runInDirectory(const ScenarioDefinition& definition, const ScenarioConfig& 
                       std::chrono::duration<double>(Clock::now() - wall_start).count());
         last_progress = Clock::now();
       }
+      if (ranks != nullptr) ranks_signal = ranks->period();
     }
   } catch (const NumericalFault&) {
     // Keep what was computed (metrics rows, frames, error plot) but write no summary.json:
@@ -278,9 +284,11 @@ void runInDirectory(const ScenarioDefinition& definition, const ScenarioConfig& 
 
 }  // namespace
 
-RunResult runScenario(const ScenarioDefinition& definition, const ScenarioConfig& config,
-                      const std::atomic<int>* stop_signal, const std::vector<std::string>& arguments,
-                      const SimulationSetup& setup) {
+namespace {
+
+RunResult runScenarioInDirectory(const ScenarioDefinition& definition, const ScenarioConfig& config,
+                                 const std::atomic<int>* stop_signal, const std::vector<std::string>& arguments,
+                                 const SimulationSetup& setup) {
   RunResult result;
   const auto wall_start = Clock::now();
   result.output_directory = outputDirectory(config);
@@ -299,7 +307,8 @@ RunResult runScenario(const ScenarioDefinition& definition, const ScenarioConfig
     std::fprintf(stderr, "%s: the earlier run in %s moved to %s\n", definition.name.c_str(),
                  result.output_directory.c_str(), manifest.staleDirectory().c_str());
   try {
-    runInDirectory(definition, config, stop_signal, wall_start, result, setup);
+    // Across ranks, a failure is settled with the others before run.json records it (ranks.hpp).
+    settledAcrossRanks([&] { runInDirectory(definition, config, stop_signal, wall_start, result, setup); });
   } catch (const StopRequested& stop) {  // before the first period: nothing simulated, no summary
     result.interrupted = true;
     result.signal_number = stop.signalNumber();
@@ -319,13 +328,23 @@ RunResult runScenario(const ScenarioDefinition& definition, const ScenarioConfig
     manifest.finish(RunState::Failed, kExitRuntimeError, error.what());
     throw;
   }
+  const RankMeetings* ranks = runMeetings();
+  const std::string on_rank = ranks != nullptr && ranks->stopRank() >= 0 ? " on rank " + std::to_string(ranks->stopRank()) : "";
   if (result.interrupted)
     manifest.finish(RunState::Interrupted, exitCodeForSignal(result.signal_number),
-                    "interrupted by signal " + std::to_string(result.signal_number) + " at t = " +
+                    "interrupted by signal " + std::to_string(result.signal_number) + on_rank + " at t = " +
                         formatDouble(result.simulated_seconds) + " s (summary.json says so)");
   else
     manifest.finish(RunState::Complete, kExitOk);
   return result;
+}
+
+}  // namespace
+
+RunResult runScenario(const ScenarioDefinition& definition, const ScenarioConfig& config,
+                      const std::atomic<int>* stop_signal, const std::vector<std::string>& arguments,
+                      const SimulationSetup& setup) {
+  return settledAcrossRanks([&] { return runScenarioInDirectory(definition, config, stop_signal, arguments, setup); });
 }
 
 namespace {
@@ -358,6 +377,8 @@ int runProgram(const std::string& program, const std::function<int()>& body) {
 
 int runScenarioMain(const ScenarioDefinition& definition, int argc, char** argv) {
   return runProgram(definition.name, [&] {
+    const RunRanksScope ranks(argc, argv);  // under mpirun: one run across the ranks (ranks.hpp)
+    if (runMeetings() != nullptr) return runScenarioOnRanks(definition, argc, argv);
     // Handlers first: an interrupt while the command line or a config file is read stops the run too.
     const std::atomic<int>* stop = installStopSignalHandlers(true);
     const ParsedCommandLine parsed = parseCommandLine(definition, argc, argv);

@@ -2,7 +2,8 @@
 // actuator noise is a force disturbance calibrated with the tracker's kp (docs/engine.md), so the
 // tracker and the noise live here together. physics-regions = 1 is one engine::World; K >= 2 (auto,
 // the default, from the robot count) is engine::PartitionedWorld: K strips stepped in parallel, the
-// same tracker and stages.
+// same tracker and stages. In a run across MPI ranks (ranks.hpp) the strips are shared out among
+// the ranks, and the tracker's state travels with a robot that changes rank.
 #include <swarm/common/format.hpp>
 #include <swarm/common/parallel.hpp>
 #include <swarm/common/stop.hpp>
@@ -13,6 +14,7 @@
 #include <swarm/common/text.hpp>
 #include <swarm/scenario/outputs.hpp>
 #include <swarm/scenario/parts/box2d_setup.hpp>
+#include <swarm/scenario/ranks.hpp>
 #include <swarm/scenario/registry.hpp>
 
 #include <algorithm>
@@ -78,19 +80,30 @@ class Box2dPlant final : public Plant {
     substeps_ = m.substeps;
     substep_s_ = m.substep_s();
     tracker_.reset(world_->robotCount());
+    if constexpr (std::is_same_v<WorldT, engine::PartitionedWorld>) {
+      across_ranks_ = world_->ranks() > 1;
+      if (across_ranks_) world_->carryAcrossRanks(&tracker_.previous_error_m_per_s);
+    }
     context.initial_state.positions_m = world_->positions();
   }
 
   void step(const PointArray& velocity_targets_m_per_s, double /*dt_s*/, SwarmState& state, StageTimer& timer) override {
     const PhaseStopCheck stop("the physics of a control period");  // a million bodies take seconds a period
     for (int sub = 0; sub < substeps_; ++sub) {
-      if (sub > 0) stop.throwIfDue();
-      control::computeTrackerForces(gains_, mass_kg_, max_force_N_, velocity_targets_m_per_s, world_->velocities(),
-                                    substep_s_, tracker_, state.forces_N);
-      timer.finished(Stage::Tracker);
+      if (across_ranks_) {  // every rank takes every substep: a failure here stops them all in the world's step
+        try {
+          trackerForces(velocity_targets_m_per_s, state, timer);
+        } catch (...) {
+          noteLocalFailure(std::current_exception());
+        }
+      } else {
+        if (sub > 0) stop.throwIfDue();  // across ranks, a stop waits for the period's end (the ranks' meeting)
+        trackerForces(velocity_targets_m_per_s, state, timer);
+      }
       world_->step(state.forces_N, substep_s_, 1);
       timer.elapsed(Stage::Physics);
     }
+    if constexpr (std::is_same_v<WorldT, engine::PartitionedWorld>) world_->synchronise();
     state.positions_m = world_->positions();
     state.velocities_m_per_s = world_->velocities();
     timer.finished(Stage::Physics);
@@ -131,6 +144,25 @@ class Box2dPlant final : public Plant {
           .add("region_cpu_sum_s", std::accumulate(s.region_cpu_s.begin(), s.region_cpu_s.end(), 0.0))
           .add("region_step_cpu_sum_s", std::accumulate(s.region_step_cpu_s.begin(), s.region_step_cpu_s.end(), 0.0))
           .add("critical_cpu_s", s.critical_cpu_s);
+      if (s.ranks > 1) {
+        // What each rank sent per control period (bytes handed to MPI, counted by the engine).
+        const double periods = static_cast<double>(s.substeps) / substeps_;
+        std::vector<double> halo, gather, reduce, total;
+        for (const engine::RankTraffic& t : s.rank_traffic) {
+          halo.push_back(periods > 0 ? t.halo_bytes / periods : 0.0);
+          gather.push_back(periods > 0 ? t.gather_bytes / periods : 0.0);
+          reduce.push_back(periods > 0 ? t.reduce_bytes / periods : 0.0);
+          total.push_back(periods > 0 ? t.total() / periods : 0.0);
+        }
+        JsonObject ranks;
+        ranks.add("ranks", s.ranks)
+            .addRaw("halo_bytes_per_period", jsonArray(halo))
+            .addRaw("gather_bytes_per_period", jsonArray(gather))
+            .addRaw("reduce_bytes_per_period", jsonArray(reduce))
+            .addRaw("bytes_sent_per_period", jsonArray(total))
+            .add("rank0_communication_wall_s", s.communication_wall_s);
+        partition.add("across_ranks", ranks);
+      }
       summary.add("physics_regions", s.regions).add("partition", partition);
     } else {
       summary.add("physics_regions", 1);
@@ -138,7 +170,20 @@ class Box2dPlant final : public Plant {
   }
 
  private:
+  // A rank's forces are right for the robots it owns (the rows it reads; velocities() holds the
+  // others' as of the last period).
+  void trackerForces(const PointArray& velocity_targets_m_per_s, SwarmState& state, StageTimer& timer) {
+    control::computeTrackerForces(gains_, mass_kg_, max_force_N_, velocity_targets_m_per_s, world_->velocities(),
+                                  substep_s_, tracker_, state.forces_N);
+    timer.finished(Stage::Tracker);
+  }
+  void noteLocalFailure(std::exception_ptr error) {
+    if constexpr (std::is_same_v<WorldT, engine::PartitionedWorld>) world_->noteLocalFailure(error);
+    else std::rethrow_exception(error);
+  }
+
   std::unique_ptr<WorldT> world_;
+  bool across_ranks_ = false;
   control::PdGains gains_;
   control::PdTrackerState tracker_;
   ScalarArray mass_kg_, max_force_N_;
@@ -165,12 +210,20 @@ std::unique_ptr<Plant> buildBox2dPlant(const PlantBuildContext& context) {
       regions = 1;
     }
   }
+  if (const RankMeetings* ranks = runMeetings(); ranks != nullptr && regions < ranks->ranks())
+    throw InputError("physics-regions = " +
+                     (p.physics_regions == kAutoRegions ? "auto (" + std::to_string(regions) + " here)" : std::to_string(regions)) +
+                     ": a run across " + std::to_string(ranks->ranks()) + " MPI ranks needs at least " +
+                     std::to_string(ranks->ranks()) + " strips, one or more a rank (allowed up to " +
+                     std::to_string(engine::PartitionedWorld::maxRegions(description, engine::PartitionOptions{})) +
+                     " here): set --physics-regions");
   if (regions == 1)  // one World, one noise stream in robot order
     return std::make_unique<Box2dPlant<engine::World>>(
         context, std::make_unique<engine::World>(description, context.start_positions_m, noise_seed));
   engine::PartitionOptions options;
   options.regions = regions;
   options.ghosts = p.ghosts;
+  options.ranks = claimRunRanks();  // null in one process
   return std::make_unique<Box2dPlant<engine::PartitionedWorld>>(
       context, std::make_unique<engine::PartitionedWorld>(description, context.start_positions_m, noise_seed, options));
 }

@@ -39,3 +39,14 @@ set_tests_properties(install_and_example PROPERTIES LABELS "cli" TIMEOUT 600)
 # full disk), one writer per directory, and an interrupt in every phase (docs/reliability.md).
 add_test(NAME reliability COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/reliability_test.sh $<TARGET_FILE_DIR:transport>)
 set_tests_properties(reliability PROPERTIES LABELS "cli" TIMEOUT 400)
+
+# One run across MPI ranks: bitwise the same strips on threads, stops and failures on one rank end
+# every rank (docs/usage.md). MPI is a dependency (scripts/install-deps): no mpiexec fails the test.
+if(SWARM_WITH_MPI)
+  set(swarm_mpiexec ${MPIEXEC_EXECUTABLE})
+  if(NOT swarm_mpiexec)
+    set(swarm_mpiexec mpirun)
+  endif()
+  add_test(NAME transport_mpi COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi_run_test.sh $<TARGET_FILE_DIR:transport> ${swarm_mpiexec})
+  set_tests_properties(transport_mpi PROPERTIES LABELS "cli" TIMEOUT 300)
+endif()

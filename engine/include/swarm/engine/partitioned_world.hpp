@@ -12,12 +12,20 @@
 // the old body becomes the ghost. Actuator noise is drawn per robot and substep from (seed, robot,
 // substep), so it does not depend on which strip holds a robot, and a run is bitwise the same for
 // any thread count (the strips are the pool's chunks).
+//
+// Across ranks (PartitionOptions::ranks, docs/engine.md "Strips across ranks"): rank r builds and
+// steps strips [r K / R, (r + 1) K / R) only; the exports to another rank's strips (ghosts and
+// migrating robots, with the substep's force and, for a migrant, the caller's carried per-robot
+// state) travel as one message per neighbour rank and substep, and every strip sees the same
+// inputs as on threads, so a run is bitwise the same for any rank count too.
 #pragma once
 
+#include <swarm/engine/strip_exchange.hpp>
 #include <swarm/engine/world.hpp>
 #include <swarm/engine/world_description.hpp>
 
 #include <cstdint>
+#include <exception>
 #include <memory>
 #include <vector>
 
@@ -39,6 +47,18 @@ struct PartitionOptions {
   // Rebalance the cuts (robot count quantiles) when the largest strip holds more than
   // (1 + threshold) N / K robots.
   double rebalance_threshold = 0.05;
+  // The ranks that share the strips (not owned; must outlive the world), or null: one process.
+  // Needs regions >= ranks.
+  StripExchange* ranks = nullptr;
+};
+
+// What one rank sent to the others (bytes handed to the StripExchange), since construction.
+struct RankTraffic {
+  std::int64_t halo_bytes = 0;      // ghosts and migrants to neighbour ranks, every substep
+  std::int64_t halo_messages = 0;
+  std::int64_t gather_bytes = 0;    // its robots' states to every rank (synchronise, rebalances)
+  std::int64_t reduce_bytes = 0;    // the per-substep sum (strip counts, failures)
+  std::int64_t total() const { return halo_bytes + gather_bytes + reduce_bytes; }
 };
 
 // What the partition did, since construction.
@@ -63,7 +83,12 @@ struct PartitionStats {
   // and summed over substeps, the slowest strip's: the parallel phase on idle cores, less the fork-join.
   std::vector<double> region_cpu_s;
   std::vector<double> region_step_cpu_s;  // of which inside b2World::Step
-  double critical_cpu_s = 0.0;
+  double critical_cpu_s = 0.0;            // this rank's strips
+  // Across ranks: the rank count, each rank's traffic (as of the last synchronise; this rank's
+  // now) and this rank's wall time inside the exchange's calls (waiting for the others included).
+  int ranks = 1;
+  std::vector<RankTraffic> rank_traffic;
+  double communication_wall_s = 0.0;
 };
 
 class PartitionedWorld {
@@ -84,12 +109,31 @@ class PartitionedWorld {
 
   // As World::step: forces_N (N x 2) held over the substeps, fresh noise each substep; per
   // substep, one parallel run over the strips (exchange, forces, b2World::Step, copy-out).
+  // Across ranks it is collective; a robot's force is read on the rank that owned it in the last
+  // substep (the others' rows are not read), and if any rank failed (here or in
+  // noteLocalFailure) every rank throws after the substep: that rank its own exception, the
+  // others RankFailed.
   void step(const PointArray& forces_N, double substep_s, int substeps);
 
+  // Across ranks: rows of a caller's N x c array (the PD tracker's state) that move with a robot
+  // when its new owner is on another rank, so that its owner always holds its row; null: none.
+  void carryAcrossRanks(PointArray* per_robot);
+  // Across ranks, collective: every rank's robots into every rank's positions(), velocities(),
+  // contacts() and stats(). One process: nothing to do.
+  void synchronise();
+  // Across ranks: this rank failed outside the world since the last collective call; the next
+  // step() or synchronise() stops every rank with it.
+  void noteLocalFailure(std::exception_ptr error);
+  int ranks() const;                 // 1 without a StripExchange
+  bool regionIsLocal(int region) const;  // stepped by this rank
+
+  // Every robot's (one process, or across ranks after synchronise(); between a step() and it, a
+  // rank holds its own robots' only).
   const PointArray& positions() const;    // m, robot order
   const PointArray& velocities() const;   // m/s
   // Touching pairs counted once (a pair across a cut by the strip that owns the lower id, its
-  // overlap from the owners' positions); ghosts' own contacts are not counted.
+  // overlap from the owners' positions); ghosts' own contacts are not counted. Across ranks, as
+  // of the last synchronise().
   const ContactStats& contacts() const;
 
   // Wall time of the parallel phase of every substep (all strips' exchange, noise, Step and
@@ -104,8 +148,8 @@ class PartitionedWorld {
   // As World's; the strips take one Box2D step a substep, so the plant refuses a noise that needs more.
   int box2dStepsPerSubstep(double substep_s) const;
 
-  int regionOf(int robot) const;  // the strip that owns it now
-  int ghostCount() const;         // ghost bodies in all strips now
+  int regionOf(int robot) const;  // the strip that owns it now (across ranks: as of synchronise())
+  int ghostCount() const;         // ghost bodies in all strips now (across ranks: after the last substep)
 
   // The ghost margin (m) and the narrowest strip allowed, for a description and options.
   static double ghostMargin_m(const WorldDescription& description, const PartitionOptions& options);
