@@ -3,6 +3,7 @@ add_library(swarm_control
   grid.cpp
   kde.cpp
   target.cpp
+  blur.cpp
   feedback_field.cpp
   pd_tracker.cpp
   packing.cpp

@@ -179,4 +179,47 @@ double CosineBasis::normalisedL2DistanceSquared(const double* a, const double* b
   return sum;
 }
 
+namespace {
+// Integrals of cos(k pi u / L) over each of `parts` equal pieces of [0, L], k < modes.
+std::vector<double> pieceIntegrals(double length_m, int parts, int modes) {
+  std::vector<double> out(static_cast<std::size_t>(parts) * modes);
+  for (int p = 0; p < parts; ++p) {
+    const double u0 = length_m * p / parts, u1 = length_m * (p + 1) / parts;
+    for (int k = 0; k < modes; ++k) {
+      const double f = std::numbers::pi * k / length_m;
+      out[static_cast<std::size_t>(p) * modes + k] = k == 0 ? u1 - u0 : (std::sin(f * u1) - std::sin(f * u0)) / f;
+    }
+  }
+  return out;
+}
+}  // namespace
+
+CosineRectangleMasses::CosineRectangleMasses(const CosineBasis& basis, int bins_x, int bins_y)
+    : basis_(basis), bins_x_(bins_x), bins_y_(bins_y) {
+  if (bins_x < 1 || bins_y < 1)
+    throw InputError("cosine bin masses: " + std::to_string(bins_x) + " x " + std::to_string(bins_y) +
+                     " bins (need at least 1 x 1)");
+  column_integrals_ = pieceIntegrals(basis.width(), bins_x, basis.modesX());
+  row_integrals_ = pieceIntegrals(basis.height(), bins_y, basis.modesY());
+}
+
+void CosineRectangleMasses::masses(const double* coefficients, double* out) const {
+  const int mx = basis_.modesX(), my = basis_.modesY();
+  double by_k[kMaxModesPerAxis];
+  for (int by = 0; by < bins_y_; ++by) {
+    const double* iy = row_integrals_.data() + static_cast<std::size_t>(by) * my;
+    std::fill(by_k, by_k + mx, 0.0);
+    for (int l = 0; l < my; ++l) {
+      const double w = iy[l];
+      for (int m = basis_.rowStart(l), k = 0; m < basis_.rowStart(l + 1); ++m, ++k) by_k[k] += coefficients[m] * w;
+    }
+    for (int bx = 0; bx < bins_x_; ++bx) {
+      const double* ix = column_integrals_.data() + static_cast<std::size_t>(bx) * mx;
+      double mass = 0.0;
+      for (int k = 0; k < mx; ++k) mass += by_k[k] * ix[k];
+      out[by * bins_x_ + bx] = mass;
+    }
+  }
+}
+
 }  // namespace swarm::control

@@ -25,12 +25,21 @@ FieldDiffusionLaw::FieldDiffusionLaw(const Grid& grid, const GridField& p_star, 
         throw InputError("field-diffusion: target cell (row " + std::to_string(iy) + ", column " + std::to_string(ix) +
                          ") is " + std::to_string(p_star(iy, ix)) +
                          "; D = D_mean / (p* A) needs p* > 0 everywhere (floor the target)");
+  if (!(params.max_diffusion_m2_per_s > 0.0))
+    throw InputError("field-diffusion: max_diffusion_m2_per_s = " + std::to_string(params.max_diffusion_m2_per_s) +
+                     ": must be > 0 (inf: no cap)");
   p_star_ /= integrate(grid, p_star_);
   p_min_ = p_star_.minCoeff();
   p_max_ = p_star_.maxCoeff();
   const double area = grid.width_m * grid.height_m;
-  d_max_ = params.diffusion_at_mean_m2_per_s / (p_min_ * area);
+  d_max_ = std::min(params.diffusion_at_mean_m2_per_s / (p_min_ * area), params.max_diffusion_m2_per_s);
   d_min_ = params.diffusion_at_mean_m2_per_s / (p_max_ * area);
+  if (d_min_ > params.max_diffusion_m2_per_s)
+    throw InputError("field-diffusion: max_diffusion_m2_per_s = " + std::to_string(params.max_diffusion_m2_per_s) +
+                     " m^2/s is below the smallest coefficient D_min = " + std::to_string(d_min_) +
+                     " m^2/s: every robot would walk alike and the density would be uniform");
+  if (params.diffusion_at_mean_m2_per_s / (p_min_ * area) > params.max_diffusion_m2_per_s)
+    capped_below_ = params.diffusion_at_mean_m2_per_s / (params.max_diffusion_m2_per_s * area);
   if (d_min_ < params.plant_diffusion_m2_per_s)
     throw InputError("field-diffusion: the smallest coefficient D_min = " + std::to_string(d_min_) +
                      " m^2/s (at the target's peak) is below the plant's own diffusion " +
@@ -42,7 +51,8 @@ FieldDiffusionLaw::FieldDiffusionLaw(const Grid& grid, const GridField& p_star, 
 double FieldDiffusionLaw::diffusionFor(double sensed_density_per_m2) const {
   const double p = std::clamp(sensed_density_per_m2, p_min_, p_max_);  // NaN: p_min_ (largest D, bounded)
   const double area = grid_.width_m * grid_.height_m;
-  return params_.diffusion_at_mean_m2_per_s / ((std::isnan(p) ? p_min_ : p) * area);
+  return std::min(params_.diffusion_at_mean_m2_per_s / ((std::isnan(p) ? p_min_ : p) * area),
+                  params_.max_diffusion_m2_per_s);
 }
 
 Vec2 FieldDiffusionLaw::velocityCommand(double sensed_density_per_m2, double dt_s, double normal_x,

@@ -2,6 +2,8 @@
 // post-processing for every spec (smooth, mask, floor, normalise).
 #include <swarm/control/target.hpp>
 
+#include <swarm/control/blur.hpp>
+
 #include <swarm/common/array_file.hpp>
 #include <swarm/common/files.hpp>
 #include <swarm/common/stop.hpp>
@@ -35,7 +37,6 @@ constexpr long long kMaxImagePixels = 64LL * 1024 * 1024;
 constexpr int kMaxWordCodepoints = 256;
 constexpr double kTextPixelHeight = 256.0;  // raster size of the word before resampling
 constexpr double kTextMarginFraction = 0.08;  // of each arena side, left free around the word
-constexpr double kSmoothingTruncationStd = 4.0;
 
 // ---- built-in shapes, defined on the unit square (u, v) = (x / W, y / H) ----------------
 
@@ -458,43 +459,6 @@ GridField makeText(const std::string& what, const std::string& word, const Grid&
 
 // ---- post-processing ------------------------------------------------------------------
 
-// Index reflected into [0, n) (the wall lies half a cell beyond the outermost centre).
-int reflectIndex(int k, int n) {
-  const int period = 2 * n;
-  k %= period;
-  if (k < 0) k += period;
-  return k < n ? k : period - 1 - k;
-}
-
-// Separable Gaussian blur of std std_m (metres) with reflecting walls, so no mass leaks out.
-void smoothReflecting(const Grid& grid, double std_m, GridField& field) {
-  const auto blurAxis = [&](int n, double d_m, Eigen::Index count, Eigen::Index line_stride,
-                            Eigen::Index step) {
-    const int radius = static_cast<int>(std::ceil(kSmoothingTruncationStd * std_m / d_m));
-    if (radius == 0) return;
-    std::vector<double> kernel(static_cast<std::size_t>(2 * radius + 1));
-    for (int k = -radius; k <= radius; ++k)
-      kernel[static_cast<std::size_t>(k + radius)] = std::exp(-0.5 * std::pow(k * d_m / std_m, 2));
-    const double total = std::accumulate(kernel.begin(), kernel.end(), 0.0);
-    for (double& w : kernel) w /= total;
-    std::vector<double> line(static_cast<std::size_t>(n));
-    for (Eigen::Index l = 0; l < count; ++l) {
-      throwIfStopRequested("smoothing the target");  // a fine grid with wide smoothing takes seconds
-      double* base = field.data() + l * line_stride;
-      for (int i = 0; i < n; ++i) line[static_cast<std::size_t>(i)] = base[i * step];
-      for (int i = 0; i < n; ++i) {
-        double sum = 0.0;
-        for (int k = -radius; k <= radius; ++k)
-          sum += kernel[static_cast<std::size_t>(k + radius)] *
-                 line[static_cast<std::size_t>(reflectIndex(i + k, n))];
-        base[i * step] = sum;
-      }
-    }
-  };
-  blurAxis(grid.nx, grid.dx(), grid.ny, grid.nx, 1);  // along x, one row at a time
-  blurAxis(grid.ny, grid.dy(), grid.nx, 1, grid.nx);  // along y, one column at a time
-}
-
 // The raw shape of a spec. check_only: only the checks checkTargetSpec promises, and an empty field.
 GridField makeRawShape(const std::string& spec, const Grid& grid, const TargetOptions& options, bool check_only) {
   const std::string what = options.parameter + " '" + spec + "'";
@@ -562,7 +526,7 @@ GridField finishTarget(GridField shape, const std::string& what, const Grid& gri
     throw InputError(what + ": obstacle mask is " + std::to_string(obstacle_mask.rows()) + " x " +
                      std::to_string(obstacle_mask.cols()) + ", grid is " + std::to_string(grid.ny) + " x " +
                      std::to_string(grid.nx));
-  if (options.smoothing_m > 0.0) smoothReflecting(grid, options.smoothing_m, shape);
+  if (options.smoothing_m > 0.0) ReflectingBlur(grid, options.smoothing_m).apply(shape, "smoothing the target");
   finishTargetInPlace(grid, obstacle_mask, options.floor_fraction, shape, what.c_str());
   return shape;
 }

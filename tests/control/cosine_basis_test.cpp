@@ -119,6 +119,31 @@ TEST(CosineBasis, ParsevalDistanceMatchesTheIntegral) {
   EXPECT_NEAR(basis.normalisedL2DistanceSquared(twice.data(), a.data()), 0.0, 1e-20);
 }
 
+// The exact bin masses of a series against the midpoint rule on a fine grid (each bin's 200 x 100
+// cells summed), for two robots' kernels near a wall and a corner; they add up to the mass.
+TEST(CosineRectangleMasses, AreTheSeriesIntegralsOverTheBins) {
+  const CosineBasis basis(1.0, 0.5, 0.07, 1e-4);
+  std::vector<double> c(static_cast<std::size_t>(basis.size()), 0.0);
+  basis.addKernelCoefficients(0.03, 0.2, 0.7, c.data());
+  basis.addKernelCoefficients(0.8, 0.46, 0.3, c.data());
+  const CosineRectangleMasses bins(basis, 8, 4);
+  std::vector<double> masses(static_cast<std::size_t>(bins.binCount()));
+  bins.masses(c.data(), masses.data());
+  const Grid fine{1600, 400, 1.0, 0.5};
+  GridField f;
+  basis.evaluateOnGrid(c.data(), fine, f);
+  double total = 0.0;
+  for (int by = 0; by < 4; ++by)
+    for (int bx = 0; bx < 8; ++bx) {
+      const double reference = f.block(by * 100, bx * 200, 100, 200).sum() * fine.cellArea();
+      EXPECT_NEAR(masses[static_cast<std::size_t>(by * 8 + bx)], reference, 2e-5) << bx << ", " << by;
+      total += masses[static_cast<std::size_t>(by * 8 + bx)];
+    }
+  EXPECT_NEAR(total, basis.mass(c.data()), 1e-12);
+  EXPECT_GT(masses[8 * 1 + 0], 0.1) << "the wall robot's mass sits in its bin";
+  EXPECT_THROW(CosineRectangleMasses(basis, 0, 4), InputError);
+}
+
 TEST(CosineBasis, RejectsBadInputNamingIt) {
   EXPECT_THROW(CosineBasis(0.0, 1.0, 0.1, 1e-2), InputError);
   EXPECT_THROW(CosineBasis(1.0, 1.0, -0.1, 1e-2), InputError);

@@ -53,6 +53,15 @@ TEST(FieldDiffusionLaw, CoefficientIsInverseToTheSensedTargetWithItsBounds) {
   const FieldDiffusionLaw noisy(g, p, {0.01, 0.004});
   EXPECT_NEAR(noisy.velocityCommand(0.5, 0.02, 1.0, 0.0).x(), std::sqrt(2 * 0.006 / 0.02), 1e-14);
   EXPECT_EQ(test::countAllocations([&] { (void)law.velocityCommand(0.3, 0.02, 0.1, 0.2); }), 0u);
+  // A cap between D_min and D_max binds below D_mean / (cap A) = 0.01 / (0.015 * 2) = 1/3 per m^2.
+  const FieldDiffusionLaw capped(g, p, {0.01, 0.0, 0.015});
+  EXPECT_NEAR(capped.diffusionFor(0.25), 0.015, 1e-15);
+  EXPECT_NEAR(capped.diffusionFor(0.5), 0.01, 1e-15);
+  EXPECT_NEAR(capped.maxDiffusion_m2_per_s(), 0.015, 1e-15);
+  EXPECT_NEAR(capped.cappedBelow_per_m2(), 1.0 / 3.0, 1e-15);
+  EXPECT_EQ(law.cappedBelow_per_m2(), 0.0);
+  EXPECT_NE(test::inputErrorText([&] { FieldDiffusionLaw(g, p, {0.01, 0.0, 0.005}); }).find("below the smallest"),
+            std::string::npos);
   // Refusals.
   const std::string low = test::inputErrorText([&] { FieldDiffusionLaw(g, p, {0.01, 0.02}); });
   EXPECT_NE(low.find("below the plant's own diffusion"), std::string::npos) << low;

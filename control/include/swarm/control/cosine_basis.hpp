@@ -45,6 +45,8 @@ class CosineBasis {
   // tracking term of dynamic average consensus for a robot that moved).
   void addKernelChange(double from_x_m, double from_y_m, double x_m, double y_m, double* out) const;
 
+  // Modes of row l (all with that l, k = 0, 1, ...) are m = rowStart(l) .. rowStart(l + 1) - 1.
+  int rowStart(int l) const { return row_start_[static_cast<std::size_t>(l)]; }
   // The series' value (1/m^2) and gradient (1/m^3) at (x_m, y_m).
   void evaluate(const double* coefficients, double x_m, double y_m, double& value, double& d_dx,
                 double& d_dy) const;
@@ -71,6 +73,27 @@ class CosineBasis {
   std::vector<int> row_start_;  // modes_y_ + 1
   std::vector<double> kernel_weight_;  // e_k e_l / (W H) * damping
   std::vector<double> norm_;           // ||phi_m||^2
+};
+
+// A series' integral over each of bins_x x bins_y equal rectangles of the arena (the bins of
+// control/bins.hpp, index by * bins_x + bx), exactly: the integral of cos(k pi x / W) over a column
+// is W / (k pi) (sin(k pi x1 / W) - sin(k pi x0 / W)), so a mass is a separable sum over the modes.
+// A robot's own estimate as bin masses (psg-imc with a distributed estimator). Obstacles are not
+// cut out: a bin's rectangle is integrated whole.
+class CosineRectangleMasses {
+ public:
+  // Throws InputError for bins < 1.
+  CosineRectangleMasses(const CosineBasis& basis, int bins_x, int bins_y);
+  int binCount() const { return bins_x_ * bins_y_; }
+  // out[binCount()]: the masses of the series with these coefficients (basis.size() of them).
+  // Allocates nothing; safe from several threads.
+  void masses(const double* coefficients, double* out) const;
+
+ private:
+  const CosineBasis& basis_;
+  int bins_x_, bins_y_;
+  std::vector<double> column_integrals_;  // bins_x x modesX
+  std::vector<double> row_integrals_;     // bins_y x modesY
 };
 
 }  // namespace swarm::control

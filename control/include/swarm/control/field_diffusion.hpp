@@ -23,11 +23,16 @@
 #include <swarm/common/types.hpp>
 #include <swarm/control/grid.hpp>
 
+#include <limits>
+
 namespace swarm::control {
 
 struct FieldDiffusionParams {
   double diffusion_at_mean_m2_per_s = 0.002;  // D_mean, > 0
   double plant_diffusion_m2_per_s = 0.0;      // sigma the plant adds by itself, >= 0
+  // D is never above this (> 0; inf: no cap). A velocity-limited robot cannot walk faster: where
+  // D_mean / (p* A) exceeds it the stationary density is D_mean / (cap A), above p*.
+  double max_diffusion_m2_per_s = std::numeric_limits<double>::infinity();
 };
 
 class FieldDiffusionLaw {
@@ -47,10 +52,13 @@ class FieldDiffusionLaw {
   double sense(double x_m, double y_m) const { return sampleBilinear(grid_, p_star_, x_m, y_m); }
 
   // D(p) = D_mean / (p A) for a sensed value p, clamped to [p*_min, p*_max] (a reading outside the
-  // target's range, from noise or another map, cannot ask for more than D_max or less than D_min).
+  // target's range, from noise or another map, cannot ask for more than D_max or less than D_min),
+  // and at most max_diffusion_m2_per_s.
   double diffusionFor(double sensed_density_per_m2) const;
   double minDiffusion_m2_per_s() const { return d_min_; }
-  double maxDiffusion_m2_per_s() const { return d_max_; }
+  double maxDiffusion_m2_per_s() const { return d_max_; }  // with the cap
+  // The target density below which the cap binds (0 when it never does).
+  double cappedBelow_per_m2() const { return capped_below_; }
   // The longest period for which the largest step's standard deviation is max_step_m.
   double maxTimeStep_s(double max_step_m) const { return max_step_m * max_step_m / (2.0 * d_max_); }
 
@@ -63,7 +71,7 @@ class FieldDiffusionLaw {
   Grid grid_;
   GridField p_star_;
   FieldDiffusionParams params_;
-  double p_min_ = 0.0, p_max_ = 0.0, d_min_ = 0.0, d_max_ = 0.0;
+  double p_min_ = 0.0, p_max_ = 0.0, d_min_ = 0.0, d_max_ = 0.0, capped_below_ = 0.0;
 };
 
 }  // namespace swarm::control
