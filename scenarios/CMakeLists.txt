@@ -18,6 +18,7 @@ add_library(swarm_scenario
   simulation.cpp
   recorder.cpp
   evaluation.cpp
+  bin_counts.cpp
   replay.cpp
   outputs.cpp
   run.cpp

@@ -1,6 +1,6 @@
 #include <swarm/scenario/evaluation.hpp>
 
-#include <swarm/common/text.hpp>
+#include <swarm/scenario/bin_counts.hpp>
 #include <swarm/scenario/outputs.hpp>
 #include <swarm/scenario/registry.hpp>
 #include <swarm/scenario/simulation.hpp>
@@ -172,13 +172,7 @@ const char* settlingMetricName(SettlingMetric metric) {
 }
 
 std::pair<int, int> metricBins(const EvaluationParams& params, const control::Grid& grid) {
-  const auto automatic = [](int cells) {
-    for (int b = 8; b > 1; --b)
-      if (cells % b == 0) return b;
-    return 1;
-  };
-  return {params.metric_bins_x > 0 ? params.metric_bins_x : automatic(grid.nx),
-          params.metric_bins_y > 0 ? params.metric_bins_y : automatic(grid.ny)};
+  return resolveBinCounts(params.metric_bins_x, params.metric_bins_y, grid);
 }
 
 EvaluationMetrics::EvaluationMetrics(const SimulationModel& model, const EvaluationParams& params,
@@ -234,27 +228,9 @@ void registerEvaluationSection(PartRegistry& registry) {
       .number("region-mass", "",
               "the target region of region_robot_fraction: p*'s highest-density level set holding this much of its mass",
               &EvaluationParams::region_mass_fraction, Range{0, 1, true, false, false})
-      .add([] {
-        ParameterSpec bins;
-        bins.name = "metric-bins";
-        bins.help = "bins of the hellinger and total_variation columns (the robots' histogram against p*'s bin masses): "
-                    "auto (the largest divisor of each side's cells up to 8), B or BxC; they must divide the grid";
-        bins.allowed = "auto, B or BxC with integers in [1, 4096]";
-        bins.parse = [allowed = bins.allowed](ScenarioConfig& c, const std::string& text) {
-          EvaluationParams& e = c.params<EvaluationParams>();
-          if (trim(text) == "auto") {
-            e.metric_bins_x = e.metric_bins_y = 0;
-            return;
-          }
-          std::tie(e.metric_bins_x, e.metric_bins_y) = parseIntegerPair(text, 1, 4096, allowed);
-        };
-        bins.format = [](const ScenarioConfig& c) {
-          const EvaluationParams& e = c.params<EvaluationParams>();
-          if (e.metric_bins_x == 0) return quoteToml("auto");
-          return quoteToml(std::to_string(e.metric_bins_x) + "x" + std::to_string(e.metric_bins_y));
-        };
-        return bins;
-      }())
+      .add(binCountsParameter<EvaluationParams>(
+          "metric-bins", "bins of the hellinger and total_variation columns (the robots' histogram against p*'s bin masses)",
+          &EvaluationParams::metric_bins_x, &EvaluationParams::metric_bins_y))
       .option("settling-metric", "the metric of the settling time in summary.json", &EvaluationParams::settling_metric,
               "metric",
               {{"hellinger", SettlingMetric::Hellinger},
@@ -270,11 +246,7 @@ void registerEvaluationSection(PartRegistry& registry) {
   section.validate = [](const SectionCheck& check) {
     const EvaluationParams& e = check.params<EvaluationParams>();
     if (!e.enabled) return;
-    const auto [bx, by] = metricBins(e, check.model.grid);
-    if (check.model.grid.nx % bx != 0 || check.model.grid.ny % by != 0)
-      throw InputError("metric-bins = " + std::to_string(bx) + "x" + std::to_string(by) + ": the bins must divide the grid (" +
-                       std::to_string(check.model.grid.nx) + "x" + std::to_string(check.model.grid.ny) +
-                       " cells); choose divisors of each side, or auto");
+    checkBinCountsDivide("metric-bins", e.metric_bins_x, e.metric_bins_y, check.model.grid);
   };
   registry.add(std::move(section));
 }

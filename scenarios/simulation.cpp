@@ -51,6 +51,7 @@ const char* knowledgeName(RobotKnowledge knowledge) {
     case RobotKnowledge::OwnPosition: return "own position";
     case RobotKnowledge::CentralEstimate: return "central estimate";
     case RobotKnowledge::OwnEstimate: return "own estimate from neighbours";
+    case RobotKnowledge::AllPositions: return "every position (supervisor)";
   }
   return "?";
 }

@@ -150,6 +150,7 @@ enum class RobotKnowledge {
   OwnPosition,      // its own position (and the target)
   CentralEstimate,  // the supervisor's estimate p_hat, or a field broadcast from it
   OwnEstimate,      // its own estimate, from its neighbours (a distributed estimator)
+  AllPositions,     // a supervisor that sees every robot's position (and plans for all of them)
 };
 const char* knowledgeName(RobotKnowledge knowledge);
 
@@ -182,8 +183,8 @@ struct ControlOutput {
 
 struct ControllerTraits {
   RobotKnowledge knowledge = RobotKnowledge::CentralEstimate;
-  // Reads the robots' own estimates where the estimator makes them and the central p_hat otherwise
-  // (knowledge says which it reads when there is a choice: CentralEstimate).
+  // Reads the robots' own estimates where the estimator makes them, and otherwise what knowledge
+  // says (CentralEstimate: p_hat; AllPositions: the positions).
   bool either_estimate = false;
   bool needs_headings = false;  // refused on a plant without headings
 };
