@@ -164,13 +164,14 @@ TEST(Registry, EveryBuiltInPartIsListed) {
   };
   EXPECT_EQ(names(r.plants()), (std::vector<std::string>{"box2d", "ideal", "diff-drive", "double-integrator"}));
   const auto estimators = names(r.estimators());  // then any a test registered (test-lossy)
-  EXPECT_EQ(std::vector<std::string>(estimators.begin(), estimators.begin() + 3),
-            (std::vector<std::string>{"kde", "consensus", "local-kde"}));
+  EXPECT_EQ(std::vector<std::string>(estimators.begin(), estimators.begin() + 4),
+            (std::vector<std::string>{"kde", "consensus", "local-kde", "density-filter"}));
   const auto controllers = names(r.controllers());
-  EXPECT_EQ(std::vector<std::string>(controllers.begin(), controllers.begin() + 4),
-            (std::vector<std::string>{"feedback", "none", "feedback-repulsion", "feedback-local"}));
+  EXPECT_EQ(std::vector<std::string>(controllers.begin(), controllers.begin() + 8),
+            (std::vector<std::string>{"feedback", "none", "feedback-repulsion", "feedback-local", "markov", "psg-imc",
+                                      "assignment", "field-diffusion"}));
   EXPECT_EQ(names(r.targetSchedules()), (std::vector<std::string>{"static", "relay", "moving-blob"}));
-  EXPECT_EQ(names(r.behaviours()), (std::vector<std::string>{"failures", "stuck"}));
+  EXPECT_EQ(names(r.behaviours()), (std::vector<std::string>{"failures", "stuck", "effort"}));
 }
 
 }  // namespace

@@ -57,7 +57,7 @@ TEST_F(Run, WritesMetricsSummaryTrajectoryAndFields) {
   EXPECT_EQ(header,
             "t,l2_error,mass,mean_speed,max_speed,mean_target_speed,limited_fraction,contacts,max_overlap,"
             "sw2_m,region_robot_fraction,region_target_mass,l2_error_reference,engine_contacts,engine_max_overlap,"
-            "hellinger,total_variation");
+            "hellinger,total_variation,path_length_m,effort_m2_per_s");
   int rows = 0;
   for (std::string line; std::getline(metrics, line);) ++rows;
   EXPECT_EQ(rows, 11);  // t = 0, 0.1, ..., 1.0

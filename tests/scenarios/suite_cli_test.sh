@@ -21,7 +21,7 @@ check() {  # check NAME DIR KEY... : metrics rows and summary keys
 short=(--duration 0.5 --quiet)
 "$bin/obstacles" "${short[@]}" --robots 200 --out "$out/obstacles"
 check obstacles "$out/obstacles" stuck_final
-head -1 "$out/obstacles/metrics.csv" | grep -q ',stuck$' || fail "obstacles: no stuck column"
+head -1 "$out/obstacles/metrics.csv" | grep -Eq ',stuck(,|$)' || fail "obstacles: no stuck column"
 "$bin/obstacles" "${short[@]}" --robots 200 --obstacle-layout pillars --out "$out/pillars"
 check pillars "$out/pillars" stuck_final
 # Obstacles from an image mask: the heart's dark surround becomes boxes, the swarm starts in the heart.

@@ -2,7 +2,9 @@
 // same interface the loop uses.
 #pragma once
 
+#include <swarm/control/bins.hpp>
 #include <swarm/scenario/factory.hpp>
+#include <swarm/scenario/outputs.hpp>
 #include <swarm/scenario/registry.hpp>
 #include <swarm/scenario/simulation.hpp>
 
@@ -50,6 +52,37 @@ inline PointArray runController(Controller& controller, const control::Grid& gri
   if (vx_out) *vx_out = vx;
   if (vy_out) *vy_out = vy;
   return targets;
+}
+
+// Every part's summary.json keys of a simulation, as one JSON text (findJsonNumber reads them).
+inline std::string partSummaries(const Simulation& simulation) {
+  JsonObject summary;
+  const std::vector<double> none;
+  const RunHistory history{none, none};
+  for (const PartOutputs* part : simulation.outputParts()) part->writeSummary(summary, history);
+  return summary.str();
+}
+
+// The value of a part's metrics.csv column now (ContractError if no part has it).
+inline double partMetric(const Simulation& simulation, const std::string& column) {
+  for (const PartOutputs* part : simulation.outputParts()) {
+    const std::vector<std::string> columns = part->metricColumns();
+    std::vector<double> values(columns.size());
+    part->metricValues(values.data());
+    for (std::size_t k = 0; k < columns.size(); ++k)
+      if (columns[k] == column) return values[k];
+  }
+  throw ContractError("no part has the column " + column);
+}
+
+// The Hellinger distance between these robots' histogram on bins x bins and the run's p* bin masses
+// (the evaluation's metric, computed here from control/bins.hpp alone).
+inline double binHellinger(const Simulation& simulation, const PointArray& positions_m, int bins) {
+  const control::BinGrid grid(simulation.model().grid, bins, bins);
+  Eigen::VectorXd theta, h;
+  control::binMasses(grid, simulation.state().p_star, theta);
+  control::binHistogram(grid, positions_m, h);
+  return control::hellingerDistance(h, theta);
 }
 
 }  // namespace swarm::scenario::test

@@ -1,5 +1,5 @@
 // The density kernel: the bandwidth and method of the reflected Gaussian KDE (control/kde.hpp),
-// a section shared by every estimator built on it (kde, consensus, local-kde: each declares
+// a section shared by every estimator built on it (kde, density-filter, consensus, local-kde: each declares
 // reads<DensityKernelParams>()).
 #pragma once
 
@@ -15,6 +15,10 @@ struct DensityKernelParams {
 
 // The estimator of the central supervisor with these settings on the model's grid.
 control::KernelDensityEstimator makeCentralKde(const DensityKernelParams& kernel, const SimulationModel& model);
+
+// The bandwidths a central grid KDE estimates well with this grid and arena (InputError outside,
+// a warning below one cell): the validate hook of the estimators built on makeCentralKde.
+void checkCentralBandwidth(const SectionCheck& check);
 
 void registerDensityKernelSection(PartRegistry& registry);
 
