@@ -9,6 +9,7 @@
 #include <swarm/common/format.hpp>
 #include <swarm/common/hash.hpp>
 #include <swarm/common/stop.hpp>
+#include <swarm/control/assignment.hpp>
 #include <swarm/render/renderer.hpp>
 #include <swarm/scenario/config.hpp>
 #include <swarm/scenario/factory.hpp>
@@ -497,6 +498,28 @@ PYBIND11_MODULE(_swarmfield, m) {
       out.append(d);
     }
     return out;
+  });
+  m.def("_optimal_assignment", [](py::array_t<double, py::array::c_style | py::array::forcecast> robots,
+                                  py::array_t<double, py::array::c_style | py::array::forcecast> goals, double width_m,
+                                  double height_m) {
+    const auto points = [](const py::array_t<double, py::array::c_style | py::array::forcecast>& a, const char* what) {
+      if (a.ndim() != 2 || a.shape(1) != 2)
+        throw swarm::InputError(std::string("optimal_assignment: ") + what + " must be an N x 2 array of positions in m");
+      swarm::PointArray out(a.shape(0), 2);
+      std::memcpy(out.data(), a.data(), static_cast<std::size_t>(out.size()) * sizeof(double));
+      return out;
+    };
+    const swarm::PointArray x = points(robots, "robots"), g = points(goals, "goals");
+    std::vector<int> goal_of_robot;
+    swarm::control::AssignmentResult result;
+    {
+      py::gil_scoped_release release;
+      swarm::control::OptimalAssignment solver(width_m, height_m);
+      result = solver.solve(x, g, goal_of_robot);
+    }
+    py::array_t<std::int64_t> assignment(static_cast<py::ssize_t>(goal_of_robot.size()));
+    for (std::size_t i = 0; i < goal_of_robot.size(); ++i) assignment.mutable_at(static_cast<py::ssize_t>(i)) = goal_of_robot[i];
+    return py::make_tuple(assignment, result.cost_m2, result.optimality_gap_bound_m2);
   });
   m.def("_positions_hash", [](py::array_t<double, py::array::c_style | py::array::forcecast> a) {
     return std::to_string(swarm::hashBytes(a.data(), static_cast<std::size_t>(a.size()) * sizeof(double)));

@@ -152,6 +152,16 @@ def parameters():
     return _swarmfield._parameters()
 
 
+def optimal_assignment(robots, goals, arena=(1.0, 1.0)):
+    """The exact optimal-transport assignment of N robots to N goals (squared distance), as the
+    `assignment` controller solves it (LEMON's network simplex with an optimality certificate).
+
+    robots, goals: N x 2 arrays of positions in m inside the arena (width, height) in m. Returns
+    (assignment, cost, gap): goal assignment[i] for robot i, the cost sum |x_i - g_assignment[i]|^2
+    in m^2, and a bound on how far the optimum can lie below it (the solver's integer costs)."""
+    return _swarmfield._optimal_assignment(robots, goals, float(arena[0]), float(arena[1]))
+
+
 def positions_hash(positions):
     """The FNV-1a hash of an N x 2 float64 array, as summary.json's final_positions_hash."""
     return _swarmfield._positions_hash(positions)
