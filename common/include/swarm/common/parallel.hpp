@@ -45,12 +45,13 @@ class ThreadPool {
 
   // Runs f(chunk) for every chunk in [0, chunks) and returns when all are done. The caller runs
   // chunks too. If chunks throw, the exception of the lowest-numbered throwing chunk is rethrown
-  // (the same one whatever the thread count). Not reentrant: do not call run() from inside f.
-  // Allocates nothing.
+  // (the same one whatever the thread count). A run() from inside a chunk of any pool (a batch of
+  // simulations stepped on the pool, each using it inside) runs its chunks on the calling thread,
+  // in order: the chunks, and so the result, are the same. Allocates nothing.
   template <class F>
   void run(int chunks, F&& f) {
     if (chunks <= 0) return;
-    if (chunks == 1 || threads_ == 1) {
+    if (chunks == 1 || threads_ == 1 || insideChunk()) {
       // Same semantics (lowest throwing chunk wins) without any synchronisation.
       std::exception_ptr first;
       for (int c = 0; c < chunks; ++c) {
@@ -114,14 +115,23 @@ class ThreadPool {
     }
   }
 
+  // Whether this thread is running a chunk that a pool handed out (set by work()).
+  static bool& insideChunk() {
+    thread_local bool inside = false;
+    return inside;
+  }
+
   void work(Job& job) {
     int done_here = 0;
     for (;;) {
       const int c = job.next.fetch_add(1, std::memory_order_relaxed);
       if (c >= job.chunks) break;
       try {
+        insideChunk() = true;
         job.call(job.context, c);
+        insideChunk() = false;
       } catch (...) {
+        insideChunk() = false;
         std::lock_guard<std::mutex> lock(mutex_);
         if (job.error_chunk < 0 || c < job.error_chunk) {
           job.error_chunk = c;
