@@ -151,6 +151,9 @@ TEST(LocalFeedback, LawsAndEstimatorsArePaired) {
   EXPECT_NE(errorOf(central_law).find("feedback-local"), std::string::npos) << errorOf(central_law);
   ScenarioConfig no_local = distributed("kde", 100, 0.2);
   EXPECT_NE(errorOf(no_local).find("does not make"), std::string::npos) << errorOf(no_local);
+  ScenarioConfig open_loop = distributed("consensus", 100, 0.2);
+  open_loop.params<ModelParams>().controller = "none";  // reads no estimate: the open-loop baseline
+  EXPECT_EQ(errorOf(open_loop), "");
 }
 
 // A hand-made estimate: every robot believes p = (1 + a cos(pi x / W)) / (W H) and the target is
