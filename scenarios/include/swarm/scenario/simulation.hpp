@@ -79,6 +79,10 @@ class Simulation {
   // law without one leaves it so). If the new law throws on its first computation, the previous one
   // stays.
   void setController(std::unique_ptr<Controller> controller, const ControllerTraits& traits, std::string name);
+  // The controller's targets computed anew for the current state (speed limit, behaviours, guards),
+  // for a law whose commands are written from outside between periods (a learning environment's
+  // actions: scenarios/learning). Not profiled: the profile covers control periods only.
+  void recomputeTargets();
 
   const SimulationModel& model() const { return *model_; }
   const SimulationState& state() const { return state_; }
@@ -114,7 +118,6 @@ class Simulation {
   class Timer;
   void updateControl(Timer& timer);  // positions -> p_hat -> field -> velocity targets
   void computeTargets(Timer& timer);  // p_hat, p_star -> field -> velocity targets
-  void recomputeTargets();  // computeTargets between periods (setTarget, setController)
   void guard(Stage stage);           // stops the run at the first non-finite value the stage produced
 
   std::unique_ptr<SimulationModel> model_;
