@@ -78,3 +78,6 @@ if(SWARM_WITH_MPI)
   target_link_libraries(sweep PRIVATE MPI::MPI_CXX)
   target_compile_definitions(sweep PRIVATE SWARM_WITH_MPI)
 endif()
+
+# The learning environment and its batches (docs/learning.md), for the Python module.
+add_subdirectory(learning)

@@ -39,3 +39,6 @@ set_tests_properties(install_and_example PROPERTIES LABELS "cli" TIMEOUT 600)
 # full disk), one writer per directory, and an interrupt in every phase (docs/reliability.md).
 add_test(NAME reliability COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/reliability_test.sh $<TARGET_FILE_DIR:transport>)
 set_tests_properties(reliability PROPERTIES LABELS "cli" TIMEOUT 400)
+
+# The learning environment (scenarios/learning/).
+add_subdirectory(learning)
