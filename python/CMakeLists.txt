@@ -1,9 +1,12 @@
 # The Python module (docs/python.md): build/python/swarmfield is an importable package
 # (PYTHONPATH=build/python), and `cmake --install` puts it into the interpreter's dist-packages.
-pybind11_add_module(_swarmfield module.cpp)
-target_link_libraries(_swarmfield PRIVATE swarm_scenario swarm_render)
+# env.cpp: the learning environment (swarmfield.env, VectorEnv; docs/learning.md) over swarm_learning.
+pybind11_add_module(_swarmfield module.cpp env.cpp)
+target_link_libraries(_swarmfield PRIVATE swarm_scenario swarm_render swarm_learning)
 set_target_properties(_swarmfield PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python/swarmfield)
-configure_file(swarmfield/__init__.py ${CMAKE_BINARY_DIR}/python/swarmfield/__init__.py COPYONLY)
+foreach(file __init__.py env.py)
+  configure_file(swarmfield/${file} ${CMAKE_BINARY_DIR}/python/swarmfield/${file} COPYONLY)
+endforeach()
 
 # Where the interpreter looks under the install prefix (Debian: lib/python3.11/dist-packages below /usr/local).
 execute_process(COMMAND ${PYTHON_EXECUTABLE} -c
@@ -14,7 +17,7 @@ if(SWARM_PYTHON_SITE MATCHES "^local/")  # Debian's posix_local scheme: relative
 endif()
 set(SWARM_PYTHON_INSTALL_DIR ${SWARM_PYTHON_SITE} CACHE STRING "Where the swarmfield package goes below the install prefix")
 install(TARGETS _swarmfield LIBRARY DESTINATION ${SWARM_PYTHON_INSTALL_DIR}/swarmfield)
-install(FILES swarmfield/__init__.py DESTINATION ${SWARM_PYTHON_INSTALL_DIR}/swarmfield)
+install(FILES swarmfield/__init__.py swarmfield/env.py DESTINATION ${SWARM_PYTHON_INSTALL_DIR}/swarmfield)
 
 if(SWARM_BUILD_TESTS)
   # The pytest suite and the examples, through ctest (scripts/test runs them; CI too).

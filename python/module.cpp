@@ -6,6 +6,8 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include "bindings.hpp"
+
 #include <swarm/common/format.hpp>
 #include <swarm/common/hash.hpp>
 #include <swarm/common/stop.hpp>
@@ -31,7 +33,47 @@
 namespace py = pybind11;
 namespace sc = swarm::scenario;
 
+namespace swarm::python {
+
+ConfigHandle ConfigHandle::of(const std::string& scenario) {
+  return ConfigHandle{sc::scenarioDefaults(sc::builtinScenario(scenario))};
+}
+
+std::string toText(const py::handle& value) {
+  if (py::isinstance<py::bool_>(value)) return value.cast<bool>() ? "true" : "false";
+  if (py::isinstance<py::str>(value)) return value.cast<std::string>();
+  if (py::isinstance<py::int_>(value)) return std::string(py::str(value));
+  if (py::isinstance<py::float_>(value)) {
+    const double v = value.cast<double>();
+    return std::isinf(v) ? (v > 0 ? "inf" : "-inf") : formatNumber(v);
+  }
+  if (py::isinstance<py::list>(value) || py::isinstance<py::tuple>(value)) {
+    std::string text;
+    for (const auto& item : value) text += (text.empty() ? "" : ",") + toText(item);
+    return text;
+  }
+  throw InputError("unsupported value of type " + std::string(py::str(value.get_type().attr("__name__"))) +
+                   " (give a number, a string, a bool or a list)");
+}
+
+py::array renderFrame(std::unique_ptr<render::Renderer>& renderer, const sc::Simulation& simulation,
+                      const sc::ScenarioConfig& config, const std::string& layout, int width, int height) {
+  if (!renderer || renderer->width() != width || renderer->height() != height)
+    renderer = std::make_unique<render::Renderer>(width, height);
+  const render::Image& image =
+      renderer->renderFrame(sc::RunRecorder::snapshot(simulation, config.params<sc::RenderParams>()),
+                            render::parseLayout(layout));
+  py::array_t<std::uint8_t> out({image.height, image.width, 3});
+  std::memcpy(out.mutable_data(), image.rgb.data(), image.rgb.size());
+  return out;
+}
+
+}  // namespace swarm::python
+
 namespace {
+
+using swarm::python::ConfigHandle;
+using swarm::python::toText;
 
 // Raised when a Python controller fails; carries the period in its message.
 class ControllerError : public std::runtime_error {
@@ -174,12 +216,6 @@ class PythonController final : public sc::Controller {
   const std::int64_t& steps_;
 };
 
-struct ConfigHandle {
-  sc::ScenarioConfig config;
-  // A configuration with the defaults of a built-in scenario (InputError listing them when unknown).
-  static ConfigHandle of(const std::string& scenario) { return ConfigHandle{sc::scenarioDefaults(sc::builtinScenario(scenario))}; }
-};
-
 class SimulationHandle {
  public:
   explicit SimulationHandle(const ConfigHandle& config) : config_(config.config) { build(); }
@@ -266,14 +302,7 @@ class SimulationHandle {
   }
 
   py::array render(const std::string& layout, int width, int height) {
-    if (!renderer_ || renderer_->width() != width || renderer_->height() != height)
-      renderer_ = std::make_unique<swarm::render::Renderer>(width, height);
-    const swarm::render::Image& image =
-        renderer_->renderFrame(sc::RunRecorder::snapshot(*simulation_, config_.params<sc::RenderParams>()),
-                               swarm::render::parseLayout(layout));
-    py::array_t<std::uint8_t> out({image.height, image.width, 3});
-    std::memcpy(out.mutable_data(), image.rgb.data(), image.rgb.size());
-    return out;
+    return swarm::python::renderFrame(renderer_, *simulation_, config_, layout, width, height);
   }
 
   sc::Simulation& simulation() { return *simulation_; }
@@ -287,23 +316,6 @@ class SimulationHandle {
   std::unique_ptr<swarm::render::Renderer> renderer_;
   std::unique_ptr<sc::EvaluationMetrics> evaluation_;
 };
-
-std::string toText(const py::handle& value) {
-  if (py::isinstance<py::bool_>(value)) return value.cast<bool>() ? "true" : "false";
-  if (py::isinstance<py::str>(value)) return value.cast<std::string>();
-  if (py::isinstance<py::int_>(value)) return std::string(py::str(value));
-  if (py::isinstance<py::float_>(value)) {
-    const double v = value.cast<double>();
-    return std::isinf(v) ? (v > 0 ? "inf" : "-inf") : swarm::formatNumber(v);
-  }
-  if (py::isinstance<py::list>(value) || py::isinstance<py::tuple>(value)) {
-    std::string text;
-    for (const auto& item : value) text += (text.empty() ? "" : ",") + toText(item);
-    return text;
-  }
-  throw swarm::InputError("unsupported value of type " + std::string(py::str(value.get_type().attr("__name__"))) +
-                          " (give a number, a string, a bool or a list)");
-}
 
 // The scenario outputs of the executables, written into `out`, with Ctrl-C seen within ~50 ms: the
 // run goes on a worker thread, this thread checks for signals, and an interrupt stops the run as
@@ -498,6 +510,7 @@ PYBIND11_MODULE(_swarmfield, m) {
     }
     return out;
   });
+  swarm::python::bindLearning(m);
   m.def("_positions_hash", [](py::array_t<double, py::array::c_style | py::array::forcecast> a) {
     return std::to_string(swarm::hashBytes(a.data(), static_cast<std::size_t>(a.size()) * sizeof(double)));
   });

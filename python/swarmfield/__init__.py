@@ -155,3 +155,10 @@ def parameters():
 def positions_hash(positions):
     """The FNV-1a hash of an N x 2 float64 array, as summary.json's final_positions_hash."""
     return _swarmfield._positions_hash(positions)
+
+
+# The learning environment (docs/learning.md): swarmfield.env.ParallelEnv, swarmfield.VectorEnv.
+from . import env  # noqa: E402  (after Config and _config_of, which it uses)
+from .env import VectorEnv  # noqa: E402
+
+__all__ += ["env", "VectorEnv"]
