@@ -4,7 +4,9 @@
 #include <swarm/scenario/factory.hpp>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 
 namespace swarm::learning {
 namespace sc = swarm::scenario;
@@ -15,7 +17,7 @@ void ActionController::compute(const sc::ControlInput& /*input*/, sc::ControlOut
 }
 
 std::uint64_t derivedSeed(std::uint64_t batch_seed, std::uint64_t simulation, std::uint64_t episode) {
-  return Rng::streamSeed(Rng::streamSeed(batch_seed, simulation), episode);
+  return Rng::streamSeed(Rng::streamSeed(batch_seed, simulation), episode) >> 1;  // a valid `seed` (< 2^63)
 }
 
 SwarmEnv::SwarmEnv(const sc::ScenarioConfig& config) : config_(config) {
@@ -60,6 +62,7 @@ SwarmEnv::SwarmEnv(const sc::ScenarioConfig& config) : config_(config) {
     bins_.emplace(grid_, params_.bins_x, params_.bins_y, model->obstacle_mask);
     histogram_ = Eigen::VectorXd::Zero(bins_->binCount());
     bin_masses_ = Eigen::VectorXd::Zero(bins_->binCount());
+    masses_of_ = grid_.zeros();
   }
   if (params_.metric == RewardMetric::SlicedW2) {
     sliced_ = std::make_unique<control::SlicedWasserstein>(grid_, agents_);
@@ -69,6 +72,8 @@ SwarmEnv::SwarmEnv(const sc::ScenarioConfig& config) : config_(config) {
   query_radius_m_ = std::max(params_.neighbours > 0 ? params_.radius_m : 0.0, 2.0 * largest_radius_m);
   cells_.emplace(grid_.width_m, grid_.height_m, query_radius_m_, agents_);
   contacts_.assign(static_cast<std::size_t>(agents_), 0);
+  local_.assign(static_cast<std::size_t>(agents_), 0.0);
+  near_key_.assign(static_cast<std::size_t>(agents_) * params_.neighbours, 0);
 }
 
 SwarmEnv::~SwarmEnv() = default;
@@ -97,7 +102,8 @@ void SwarmEnv::reset(std::uint64_t seed) {
   steps_ = 0;
   below_ = 0;
   terminated_ = truncated_ = false;
-  if (sliced_) sliced_target_.setZero();  // set anew from the first p_star
+  if (sliced_) sliced_target_.setZero();  // both set anew from the first p_star
+  if (bins_) masses_of_.setZero();
   std::fill(out_.reward_terms, out_.reward_terms + static_cast<std::size_t>(agents_) * kRewardTerms, 0.0);
   observe();
   metric_0_ = metric_;
@@ -144,14 +150,11 @@ void SwarmEnv::step(const Real* actions) {
   broken_ = false;
 
   const double shared = metric_0_ > 0.0 ? -(metric_ - previous) / metric_0_ : -(metric_ - previous);
-  const sc::SimulationState& s = simulation_->state();
   for (int p = 0; p < agents_; ++p) {
     const int i = robot_of_agent_[static_cast<std::size_t>(p)];
     double* terms = out_.reward_terms + static_cast<std::size_t>(p) * kRewardTerms;
-    const double x = s.positions_m(i, 0), y = s.positions_m(i, 1);
     terms[kShared] = shared;
-    terms[kLocal] = (control::sampleBilinear(grid_, s.p_star, x, y) - control::sampleBilinear(grid_, s.p_hat, x, y)) *
-                    area_m2_;
+    terms[kLocal] = local_[static_cast<std::size_t>(i)];
     terms[kContacts] = contacts_[static_cast<std::size_t>(i)];
     out_.rewards[p] = params_.shared_weight * terms[kShared] + params_.local_weight * terms[kLocal] -
                       params_.contact_weight * terms[kContacts] - params_.effort_weight * terms[kEffort];
@@ -169,7 +172,10 @@ double SwarmEnv::computeMetric() {
     case RewardMetric::None: return 0.0;
     case RewardMetric::L2: return s.l2_error;
     case RewardMetric::Hellinger: {
-      control::binMasses(*bins_, s.p_star, bin_masses_);
+      if (s.p_star != masses_of_) {  // a relay or a moving target: rarely, and compared in O(cells)
+        control::binMasses(*bins_, s.p_star, bin_masses_);
+        masses_of_ = s.p_star;
+      }
       const Eigen::Index counted = control::binHistogram(*bins_, s.positions_m, histogram_, s.all_counted ? nullptr : &s.counted);
       return counted > 0 ? control::hellingerDistance(histogram_, bin_masses_) : 1.0;
     }
@@ -196,15 +202,39 @@ void SwarmEnv::observe() {
   if (own_patch && s.local_estimates.empty())
     throw ContractError("learning: obs-patch-source own without the robots' own estimates");
   const double r_neighbour2 = params_.radius_m * params_.radius_m;
+  const int slots = layout_.neighbour_slots;
+
+  // Neighbours and contacts from one pass over the close pairs (each pair once, both robots
+  // updated): each robot keeps its m nearest sorted by (distance, index) as they come, so the result
+  // does not depend on the order of the pairs.
   cells_->build(s.positions_m);
   std::fill(contacts_.begin(), contacts_.end(), 0);
+  // A neighbour's key orders by distance, then index: the float squared distance (non-negative, so
+  // its bits order as integers) above the index. Each robot's m slots start empty (the largest key)
+  // and a key is merged in with min / max over all m slots: no data-dependent branch.
+  constexpr std::uint64_t kEmpty = ~std::uint64_t{0};
+  std::fill(near_key_.begin(), near_key_.end(), kEmpty);
+  const auto keep = [&](int i, int j, double d2) {
+    std::uint64_t* keys = near_key_.data() + static_cast<std::size_t>(i) * slots;
+    const std::uint64_t key = static_cast<std::uint64_t>(std::bit_cast<std::uint32_t>(static_cast<float>(d2))) << 32 |
+                              static_cast<std::uint32_t>(j);
+    for (int q = slots - 1; q > 0; --q) keys[q] = std::max(keys[q - 1], std::min(keys[q], key));
+    keys[0] = std::min(keys[0], key);
+  };
+  cells_->forEachPairWithin(query_radius_m_, 0, cells_->cellCount(), [&](int i, int j, double, double, double d2) {
+    const double reach = model.radius_m(i) + model.radius_m(j);
+    const int touching = d2 < reach * reach ? 1 : 0;
+    contacts_[static_cast<std::size_t>(i)] += touching;
+    contacts_[static_cast<std::size_t>(j)] += touching;
+    if (slots > 0 && d2 < r_neighbour2) {
+      keep(i, j, d2);
+      keep(j, i, d2);
+    }
+  });
 
-  // Bilinear weights along each axis for the patch's k samples, clamped as the field sampler clamps;
-  // the nearest neighbours so far.
+  // Bilinear weights along each axis for the patch's k samples, clamped as the field sampler clamps.
   int ix0[kMaxPatchCells], iy0[kMaxPatchCells];
   double tx[kMaxPatchCells], ty[kMaxPatchCells];
-  double near_d2[kMaxNeighbours];
-  int near_j[kMaxNeighbours];
   for (int p = 0; p < agents_; ++p) {
     const int i = robot_of_agent_[static_cast<std::size_t>(p)];
     float* o = out_.observations + static_cast<std::size_t>(p) * l.size;
@@ -216,21 +246,52 @@ void SwarmEnv::observe() {
     o[4] = headings ? static_cast<float>(std::cos(s.headings_rad(i))) : 0.0f;
     o[5] = headings ? static_cast<float>(std::sin(s.headings_rad(i))) : 0.0f;
 
+    double mismatch = 0.0;  // (p_star - p_hat) * W H at the robot: the local reward
     if (k > 0) {
       float* hat = o + l.patch_hat;
       float* star = o + l.patch_star;
+      // Samples one cell apart: each grid row's interpolation along x serves two rows of samples
+      // (away from the clamped edges).
       for (int a = 0; a < k; ++a) {
         control::locateCell(x + (a - half) * dx, inv_dx, grid_.nx, ix0[a], tx[a]);
         control::locateCell(y + (a - half) * dy, inv_dy, grid_.ny, iy0[a], ty[a]);
       }
-      const auto bilinear = [&](const GridField& f, int b, int a) {
-        const double* r0 = f.data() + static_cast<std::ptrdiff_t>(iy0[b]) * grid_.nx + ix0[a];
-        const double* r1 = r0 + grid_.nx;
-        return (1.0 - ty[b]) * ((1.0 - tx[a]) * r0[0] + tx[a] * r0[1]) + ty[b] * ((1.0 - tx[a]) * r1[0] + tx[a] * r1[1]);
+      double rows[2][2][kMaxPatchCells];  // [lower / upper row][p_star / p_hat][sample along x]
+      int row_of[2] = {-1, -1};
+      const GridField* fields[2] = {&s.p_star, own_patch ? nullptr : &s.p_hat};
+      const auto alongX = [&](int row, double (&out)[2][kMaxPatchCells]) {
+        for (int f = 0; f < 2; ++f) {
+          if (fields[f] == nullptr) continue;
+          const double* r = fields[f]->data() + static_cast<std::ptrdiff_t>(row) * grid_.nx;
+          for (int a = 0; a < k; ++a) out[f][a] = r[ix0[a]] + tx[a] * (r[ix0[a] + 1] - r[ix0[a]]);
+        }
       };
-      for (int b = 0; b < k; ++b)
-        for (int a = 0; a < k; ++a) star[b * k + a] = static_cast<float>(bilinear(s.p_star, b, a) * area_m2_);
+      for (int b = 0; b < k; ++b) {
+        const int lo = iy0[b];
+        if (row_of[1] == lo) {  // the previous upper row is this lower one
+          for (int f = 0; f < 2; ++f) std::copy_n(rows[1][f], k, rows[0][f]);
+          row_of[0] = lo;
+        } else if (row_of[0] != lo) {
+          alongX(lo, rows[0]);
+          row_of[0] = lo;
+        }
+        if (row_of[1] != lo + 1) {
+          alongX(lo + 1, rows[1]);
+          row_of[1] = lo + 1;
+        }
+        for (int f = 0; f < 2; ++f) {
+          if (fields[f] == nullptr) continue;
+          float* out = (f == 0 ? star : hat) + b * k;
+          for (int a = 0; a < k; ++a)
+            out[a] = static_cast<float>((rows[0][f][a] + ty[b] * (rows[1][f][a] - rows[0][f][a])) * area_m2_);
+          if (b == half) {  // the centre sample is the robot's own position: the local mismatch
+            const double centre = rows[0][f][half] + ty[b] * (rows[1][f][half] - rows[0][f][half]);
+            mismatch += f == 0 ? centre : -centre;
+          }
+        }
+      }
       if (own_patch) {
+        mismatch -= control::sampleBilinear(grid_, s.p_hat, x, y);
         const double* c = s.local_estimates.coefficients.row(i).data();
         const double mass = c[control::CosineBasis::kConstantMode] * area_m2_;
         const double scale = mass > 0.0 ? area_m2_ / mass : 0.0;
@@ -242,38 +303,20 @@ void SwarmEnv::observe() {
             s.local_estimates.basis->evaluate(c, px, py, value, gx, gy);
             hat[b * k + a] = static_cast<float>(value * scale);
           }
-      } else {
-        for (int b = 0; b < k; ++b)
-          for (int a = 0; a < k; ++a) hat[b * k + a] = static_cast<float>(bilinear(s.p_hat, b, a) * area_m2_);
       }
+    } else {
+      mismatch = control::sampleBilinear(grid_, s.p_star, x, y) - control::sampleBilinear(grid_, s.p_hat, x, y);
     }
+    local_[static_cast<std::size_t>(i)] = mismatch * area_m2_;
 
-    // Neighbours (nearest first, ties by index) and contacts in one query. The m nearest are kept
-    // sorted by insertion as they come: a handful per robot, cheaper than collecting and sorting.
-    const double r_i = model.radius_m(i);
-    const int slots = l.neighbour_slots;
-    int found = 0, touching = 0;
-    cells_->forEachWithin(x, y, query_radius_m_, i, [&](int j, double, double, double d2) {
-      const double reach = r_i + model.radius_m(j);
-      touching += d2 < reach * reach ? 1 : 0;
-      if (d2 >= r_neighbour2 || slots == 0) return;
-      if (found == slots && !(d2 < near_d2[found - 1] || (d2 == near_d2[found - 1] && j < near_j[found - 1]))) return;
-      int q = found < slots ? found++ : found - 1;
-      for (; q > 0 && (d2 < near_d2[q - 1] || (d2 == near_d2[q - 1] && j < near_j[q - 1])); --q) {
-        near_d2[q] = near_d2[q - 1];
-        near_j[q] = near_j[q - 1];
-      }
-      near_d2[q] = d2;
-      near_j[q] = j;
-    });
-    contacts_[static_cast<std::size_t>(i)] = touching;
+    const std::uint64_t* keys = near_key_.data() + static_cast<std::size_t>(i) * slots;
     float* slot = o + l.neighbours;
     for (int q = 0; q < slots; ++q, slot += l.neighbour_features) {
-      if (q >= found) {
+      if (keys[q] == kEmpty) {
         std::fill(slot, slot + l.neighbour_features, 0.0f);
         continue;
       }
-      const int j = near_j[q];
+      const int j = static_cast<int>(keys[q] & 0xffffffffu);
       slot[0] = static_cast<float>((s.positions_m(j, 0) - x) * inv_r);
       slot[1] = static_cast<float>((s.positions_m(j, 1) - y) * inv_r);
       slot[2] = static_cast<float>(s.velocities_m_per_s(j, 0) * inv_v);

@@ -133,11 +133,15 @@ class SwarmEnv {
 
   std::optional<control::BinGrid> bins_;
   Eigen::VectorXd histogram_, bin_masses_;
+  GridField masses_of_;  // the target bin_masses_ are of
   std::unique_ptr<control::SlicedWasserstein> sliced_;
   GridField sliced_target_;  // the target the sliced distance holds
   std::optional<CellList> cells_;
   double query_radius_m_ = 0.0;
-  std::vector<int> contacts_;  // per robot
+  // Per robot: touching robots, the local mismatch, and the m nearest neighbours (sort keys).
+  std::vector<int> contacts_;
+  std::vector<double> local_;
+  std::vector<std::uint64_t> near_key_;
 
   std::uint64_t seed_ = 0;
   std::int64_t steps_ = 0;
@@ -147,8 +151,9 @@ class SwarmEnv {
 };
 
 // The seed of episode `episode` of simulation `simulation` in a batch seeded `batch_seed`:
-// Rng::streamSeed(Rng::streamSeed(batch_seed, simulation), episode) (common/rng.hpp). A function of
-// the three numbers only: the same for any batch size and thread count.
+// Rng::streamSeed(Rng::streamSeed(batch_seed, simulation), episode) >> 1 (common/rng.hpp; the top bit
+// dropped, so that it is a valid `seed` parameter, 0 to 2^63 - 1). A function of the three numbers
+// only: the same for any batch size and thread count.
 std::uint64_t derivedSeed(std::uint64_t batch_seed, std::uint64_t simulation, std::uint64_t episode);
 
 }  // namespace swarm::learning
