@@ -1,7 +1,8 @@
 # The Python module (docs/python.md): build/python/swarmfield is an importable package
 # (PYTHONPATH=build/python), and `cmake --install` puts it into the interpreter's dist-packages.
-# env.cpp: the learning environment (swarmfield.env, VectorEnv; docs/learning.md) over swarm_learning.
-pybind11_add_module(_swarmfield module.cpp env.cpp)
+# env.cpp: the learning environment (swarmfield.env, VectorEnv; docs/learning.md) over swarm_learning;
+# plots.cpp: line charts with the executables' renderer.
+pybind11_add_module(_swarmfield module.cpp env.cpp plots.cpp)
 target_link_libraries(_swarmfield PRIVATE swarm_scenario swarm_render swarm_learning)
 set_target_properties(_swarmfield PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python/swarmfield)
 foreach(file __init__.py env.py)
@@ -24,7 +25,7 @@ if(SWARM_BUILD_TESTS)
   set(swarm_python_env "PYTHONPATH=${CMAKE_BINARY_DIR}/python;SWARM_BIN_DIR=${CMAKE_BINARY_DIR}/bin")
   add_test(NAME python_tests COMMAND ${PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests)
   set_tests_properties(python_tests PROPERTIES LABELS "python" TIMEOUT 600 ENVIRONMENT "${swarm_python_env}")
-  foreach(example paper compare_laws analysis)
+  foreach(example paper compare_laws analysis learn)
     add_test(NAME python_example_${example}
              COMMAND ${PYTHON_EXECUTABLE} ${PROJECT_SOURCE_DIR}/examples/python/${example}.py --quick
              WORKING_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -1,5 +1,6 @@
 // What the extension's files share: the configuration handle, Python values as parameter text, and
-// one rendered frame as a NumPy array. module.cpp binds the simulation, env.cpp the learning environment.
+// one rendered frame as a NumPy array. module.cpp binds the simulation, env.cpp the learning
+// environment, plots.cpp line charts.
 #pragma once
 
 #include <pybind11/numpy.h>
@@ -27,7 +28,8 @@ std::string toText(const pybind11::handle& value);
 pybind11::array renderFrame(std::unique_ptr<render::Renderer>& renderer, const scenario::Simulation& simulation,
                             const scenario::ScenarioConfig& config, const std::string& layout, int width, int height);
 
-// Binds the learning environment (swarmfield.env, VectorEnv) into the module.
+// Binds the learning environment (swarmfield.env, VectorEnv; env.cpp) and line charts (plots.cpp).
 void bindLearning(pybind11::module_& m);
+void bindPlots(pybind11::module_& m);
 
 }  // namespace swarm::python

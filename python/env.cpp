@@ -277,6 +277,20 @@ void bindLearning(py::module_& m) {
       .def_property_readonly("warnings", [](const EnvHandle& h) { return h.env().simulation().warnings(); })
       .def("positions_hash", [](const EnvHandle& h) {
         return std::to_string(hashArray(h.env().simulation().state().positions_m));
+      })
+      .def("state", [](const EnvHandle& h) {  // positions and velocities (m, m/s) in agent order, a copy
+        const ln::SwarmEnv& e = h.env();
+        const sc::SimulationState& s = e.simulation().state();
+        py::array_t<double> out({static_cast<py::ssize_t>(e.agents()), static_cast<py::ssize_t>(4)});
+        double* o = out.mutable_data();
+        for (int p = 0; p < e.agents(); ++p) {
+          const int i = e.robotOfAgent(p);
+          o[4 * p] = s.positions_m(i, 0);
+          o[4 * p + 1] = s.positions_m(i, 1);
+          o[4 * p + 2] = s.velocities_m_per_s(i, 0);
+          o[4 * p + 3] = s.velocities_m_per_s(i, 1);
+        }
+        return out;
       });
 
   py::class_<VectorEnvHandle>(m, "_VectorEnv")

@@ -511,6 +511,7 @@ PYBIND11_MODULE(_swarmfield, m) {
     return out;
   });
   swarm::python::bindLearning(m);
+  swarm::python::bindPlots(m);
   m.def("_positions_hash", [](py::array_t<double, py::array::c_style | py::array::forcecast> a) {
     return std::to_string(swarm::hashBytes(a.data(), static_cast<std::size_t>(a.size()) * sizeof(double)));
   });

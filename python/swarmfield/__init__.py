@@ -15,8 +15,8 @@ import tomllib as _tomllib
 from . import _swarmfield
 from ._swarmfield import ControllerError, NumericalFault
 
-__all__ = ["Config", "Simulation", "run", "parts", "parameters", "scenarios", "positions_hash", "ControllerError",
-           "NumericalFault"]
+__all__ = ["Config", "Simulation", "run", "parts", "parameters", "scenarios", "positions_hash", "write_line_plot",
+           "ControllerError", "NumericalFault"]
 
 
 class Config:
@@ -150,6 +150,13 @@ def parts():
 def parameters():
     """Every parameter: name, unit, help, allowed values, section and default."""
     return _swarmfield._parameters()
+
+
+def write_line_plot(path, series, title="", x_label="x", y_label="y", log_y=False, size=(1280, 720)):
+    """A line chart (PNG, and the same as SVG beside it) with the renderer of the executables' plots:
+    series is a list of dicts with x, y, and optionally label, y_low and y_high (a shaded band)."""
+    width, height = size
+    _swarmfield._write_line_plot(str(path), list(series), title, x_label, y_label, bool(log_y), int(width), int(height))
 
 
 def positions_hash(positions):

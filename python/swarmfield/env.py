@@ -25,7 +25,7 @@ from ._swarmfield import ResetNeeded
 
 __all__ = ["Box", "ParallelEnv", "parallel_env", "VectorEnv", "ResetNeeded", "derived_seed", "options"]
 
-_SEED_LIMIT = 1 << 64
+_SEED_LIMIT = 1 << 63  # the configuration's seed: 0 to 2^63 - 1
 
 
 class Box:
@@ -83,7 +83,8 @@ class Box:
 
 def derived_seed(batch_seed, simulation, episode):
     """The simulation seed of episode `episode` of simulation `simulation` under batch seed
-    `batch_seed`: Rng::streamSeed(Rng::streamSeed(batch_seed, simulation), episode) (common/rng.hpp).
+    `batch_seed`: Rng::streamSeed(Rng::streamSeed(batch_seed, simulation), episode) >> 1 (common/rng.hpp;
+    the top bit dropped: a valid seed parameter).
     swarmfield.Simulation(config, seed=derived_seed(...)) starts from the same robots."""
     return _swarmfield._derived_seed(_check_seed(batch_seed, "batch_seed"), _check_index(simulation, "simulation"),
                                      _check_index(episode, "episode"))
@@ -96,9 +97,9 @@ def options():
 
 def _check_seed(seed, what="seed"):
     if isinstance(seed, bool) or not isinstance(seed, (int, _np.integer)):
-        raise ValueError(f"{what} = {seed!r}: allowed an integer 0 to 2^64 - 1")
+        raise ValueError(f"{what} = {seed!r}: allowed an integer 0 to 2^63 - 1")
     if not 0 <= int(seed) < _SEED_LIMIT:
-        raise ValueError(f"{what} = {seed}: allowed an integer 0 to 2^64 - 1")
+        raise ValueError(f"{what} = {seed}: allowed an integer 0 to 2^63 - 1")
     return int(seed)
 
 
@@ -327,9 +328,18 @@ class ParallelEnv(_Spaces):
         return self._live().seed
 
     @property
+    def warnings(self):
+        """The simulation's warnings (a plant that caps max-speed, an estimate that lost mass, ...)."""
+        return self._live().warnings
+
+    @property
     def robot_of_agent(self):
         """The simulation's robot index of each agent (agents are ordered by group)."""
         return self._live().robot_of_agent
+
+    def state(self):
+        """The global state: N x 4, each agent's x, y (m) and vx, vy (m/s), a copy."""
+        return self._live().state()
 
     def metrics(self):
         """The simulation's metrics.csv row now (time, l2_error, contacts, ...)."""

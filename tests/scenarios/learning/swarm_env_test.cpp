@@ -65,11 +65,11 @@ TEST(SwarmEnv, ObservationsMatchABruteForceReadingOfTheState) {
         EXPECT_NEAR(o[l.patch_hat + 3 * b + a], control::sampleBilinear(m.grid, s.p_hat, px, py) * area, 1e-4);
         EXPECT_NEAR(o[l.patch_star + 3 * b + a], control::sampleBilinear(m.grid, s.p_star, px, py) * area, 1e-4);
       }
-    // The nearest four within 0.2 m by brute force, ties by index.
-    std::vector<std::pair<double, int>> near;
+    // The nearest four within 0.2 m by brute force (by float distance, ties by index).
+    std::vector<std::pair<float, int>> near;
     for (int j = 0; j < m.robots; ++j) {
       const double d2 = (s.positions_m.row(j) - s.positions_m.row(i)).squaredNorm();
-      if (j != i && d2 < 0.04) near.emplace_back(d2, j);
+      if (j != i && d2 < 0.04) near.emplace_back(static_cast<float>(d2), j);
     }
     std::sort(near.begin(), near.end());
     for (int q = 0; q < 4; ++q) {
@@ -277,7 +277,10 @@ TEST(SwarmEnv, AStepAllocatesNothing) {
 }
 
 TEST(SwarmEnv, DerivedSeedsAreTheDocumentedStreams) {
-  EXPECT_EQ(derivedSeed(7, 3, 2), Rng::streamSeed(Rng::streamSeed(7, 3), 2));
+  EXPECT_EQ(derivedSeed(7, 3, 2), Rng::streamSeed(Rng::streamSeed(7, 3), 2) >> 1);
+  sc::ScenarioConfig c;
+  for (std::uint64_t j = 0; j < 64; ++j)  // every derived seed is a seed the configuration takes
+    sc::setParameter(c, "seed", std::to_string(derivedSeed(~0ull >> 1, j, j)), "test");
   EXPECT_NE(derivedSeed(7, 3, 2), derivedSeed(7, 2, 3));
   EXPECT_NE(derivedSeed(7, 0, 0), derivedSeed(8, 0, 0));
 }
