@@ -328,3 +328,17 @@ def test_box_protocol():
     half = Box([0.0, -np.inf], [np.inf, np.inf], (2,))
     assert all(half.contains(half.sample()) for _ in range(20))
     assert parallel_env(**SMALL).max_num_agents == 48
+
+
+def test_docs_learning_lists_every_option_with_its_default():
+    import pathlib
+    import re
+    import tomllib
+    page = (pathlib.Path(__file__).resolve().parents[2] / "docs" / "learning.md").read_text()
+    table = page[page.index("| option | unit | default |"):].split("\n\n")[0]
+    rows = dict(re.findall(r"^\| `([a-z-]+)` \|[^|]*\| ([^|]+) \|", table, flags=re.M))
+    options = {o["name"]: o for o in sf.env.options()}
+    assert set(rows) == set(options)
+    for name, o in options.items():
+        value, written = tomllib.loads("v = " + o["default"])["v"], rows[name].strip().strip("`")
+        assert (written == value) if isinstance(value, str) else (float(written) == value), name

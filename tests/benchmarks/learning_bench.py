@@ -1,4 +1,4 @@
-"""The learning environment's speed goals (docs/performance.md, docs/learning.md; scripts/bench goal 8).
+"""The learning environment's speed goals (docs/performance.md goals 14 and 15, docs/learning.md).
 
 1. Throughput: swarmfield.VectorEnv(64, 256 ideal robots), observations and rewards included, stepped
    from Python with fixed actions: agent-steps per second (goal >= 2,000,000 on the 2-core machine).
@@ -43,7 +43,7 @@ def summary(values):
     return f"median {statistics.median(values):,.0f} (best {max(values):,.0f})"
 
 
-print(f"learning environment: {M} x {N} ideal robots, grid {args.grid}, obs-patch 5, obs-neighbours 6, "
+print(f"  learning environment: {M} x {N} ideal robots, grid {args.grid}, obs-patch 5, obs-neighbours 6, "
       f"reward hellinger; {os.cpu_count()} cores, SWARM_THREADS={os.environ.get('SWARM_THREADS', 'all')}, "
       f"load {load()}")
 batch = sf.VectorEnv(M, **config)
@@ -64,7 +64,7 @@ for _ in range(rounds):
     python_cpu_rate.append(M * N * steps / cpu * (os.cpu_count() or 1))
     wall, _ = timed(lambda: batch._vec._step_repeat(actions, steps))
     cpp_rate.append(M * N * steps / wall)
-print(f"  8. VectorEnv.step from Python: {summary(python_rate)} agent-steps/s (goal >= 2,000,000); "
+print(f"  14. VectorEnv.step from Python: {summary(python_rate)} agent-steps/s (goal >= 2,000,000); "
       f"the same periods in C++ {summary(cpp_rate)}; from CPU time on {os.cpu_count()} idle cores "
       f"{summary(python_cpu_rate)}")
 
@@ -86,6 +86,6 @@ for _ in range(rounds):
     overhead.append(py / cpp - 1.0)
     python_us.append(py / (steps * 5) * 1e6)
     cpp_us.append(cpp / (steps * 5) * 1e6)
-print(f"     step_arrays overhead over the same periods in C++ (N = {N}): median {100 * statistics.median(overhead):+.1f}% "
+print(f"  15. step_arrays overhead over the same periods in C++ (N = {N}): median {100 * statistics.median(overhead):+.1f}% "
       f"(rounds {min(overhead) * 100:+.1f}% to {max(overhead) * 100:+.1f}%; goal <= 20%); "
       f"{statistics.median(python_us):.0f} vs {statistics.median(cpp_us):.0f} us per step; load {load()}")
