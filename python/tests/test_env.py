@@ -342,3 +342,24 @@ def test_docs_learning_lists_every_option_with_its_default():
     for name, o in options.items():
         value, written = tomllib.loads("v = " + o["default"])["v"], rows[name].strip().strip("`")
         assert (written == value) if isinstance(value, str) else (float(written) == value), name
+
+
+def test_a_batch_steps_with_the_gil_released():
+    """Python runs on while a batch steps: with the GIL held, this thread would stall for the whole
+    call (the longest gap between its loop's iterations would be most of the call's length)."""
+    import threading
+    import time
+    batch = VectorEnv(8, **dict(SMALL, robots=256, episode_periods=1000))
+    batch.reset(seed=1)
+    actions = np.zeros((8, 256, 2))
+    worker = threading.Thread(target=lambda: batch._vec._step_repeat(actions, 60))  # one C++ call, 60 steps
+    begin = last = time.perf_counter()
+    worker.start()
+    gaps = []
+    while worker.is_alive():
+        now = time.perf_counter()
+        gaps.append(now - last)
+        last = now
+    worker.join()
+    total = time.perf_counter() - begin
+    assert len(gaps) > 100 and max(gaps) < 0.5 * total, (len(gaps), max(gaps), total)
