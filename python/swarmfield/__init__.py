@@ -15,8 +15,8 @@ import tomllib as _tomllib
 from . import _swarmfield
 from ._swarmfield import ControllerError, NumericalFault
 
-__all__ = ["Config", "Simulation", "run", "parts", "parameters", "scenarios", "positions_hash", "ControllerError",
-           "NumericalFault"]
+__all__ = ["Config", "Simulation", "run", "parts", "parameters", "scenarios", "positions_hash", "write_line_plot",
+           "ControllerError", "NumericalFault"]
 
 
 class Config:
@@ -162,6 +162,20 @@ def optimal_assignment(robots, goals, arena=(1.0, 1.0)):
     return _swarmfield._optimal_assignment(robots, goals, float(arena[0]), float(arena[1]))
 
 
+def write_line_plot(path, series, title="", x_label="x", y_label="y", log_y=False, size=(1280, 720)):
+    """A line chart (PNG, and the same as SVG beside it) with the renderer of the executables' plots:
+    series is a list of dicts with x, y, and optionally label, y_low and y_high (a shaded band)."""
+    width, height = size
+    _swarmfield._write_line_plot(str(path), list(series), title, x_label, y_label, bool(log_y), int(width), int(height))
+
+
 def positions_hash(positions):
     """The FNV-1a hash of an N x 2 float64 array, as summary.json's final_positions_hash."""
     return _swarmfield._positions_hash(positions)
+
+
+# The learning environment (docs/learning.md): swarmfield.env.ParallelEnv, swarmfield.VectorEnv.
+from . import env  # noqa: E402  (after Config and _config_of, which it uses)
+from .env import VectorEnv  # noqa: E402
+
+__all__ += ["env", "VectorEnv"]
