@@ -66,6 +66,12 @@ Viewport addChart(Scene& scene, const Viewport& area, const std::vector<PlotSeri
       for (double v : {s.y[i], s.y_low.empty() ? s.y[i] : s.y_low[i], s.y_high.empty() ? s.y[i] : s.y_high[i]})
         if (usable(v)) lo = std::min(lo, v), hi = std::max(hi, v), any_y = true;
     }
+  const bool has_data = any_y;  // of this chart's own series ("no data" otherwise, whatever the range)
+  if (o.x_data_range && std::isfinite((*o.x_data_range)[0]) && (*o.x_data_range)[1] > (*o.x_data_range)[0])
+    x0d = (*o.x_data_range)[0], x1d = (*o.x_data_range)[1];
+  if (o.y_data_range && usable((*o.y_data_range)[0]) && usable((*o.y_data_range)[1]) &&
+      (*o.y_data_range)[1] >= (*o.y_data_range)[0])
+    lo = (*o.y_data_range)[0], hi = (*o.y_data_range)[1], any_y = true;
   if (!(x1d > x0d)) x1d = x0d + 1;
   LogAxis log_axis;
   double y0d = 0, y1d = 1;
@@ -107,16 +113,18 @@ Viewport addChart(Scene& scene, const Viewport& area, const std::vector<PlotSeri
     dashes.push_back({dash, gap});
     shapes.push_back(shape);
   }
-  const float swatch = font * 2.6f, legend_pad = font * 0.6f;
-  float legend_w = 0;
-  int entries = 0;
-  for (const auto& s : series)
-    if (!s.label.empty()) legend_w = std::max(legend_w, textWidth(s.label, font)), ++entries;
-  const bool switch_entry = !o.switch_times.empty() && !o.label_switches;
-  const std::string switch_legend = "target " + o.switch_kind;
-  if (switch_entry) legend_w = std::max(legend_w, textWidth(switch_legend, font)), ++entries;
-  const bool legend = o.legend && entries > 0;
-  const float legend_total = legend ? legend_pad * 2 + swatch + legend_w + font * 0.8f : 0.0f;
+  std::vector<LegendEntry> entries;
+  if (o.legend) {
+    for (std::size_t k = 0; k < series.size(); ++k)
+      if (!series[k].label.empty())
+        entries.push_back({series[k].label, colors[k], series[k].lines ? line_w : 0.0f, dashes[k][0], dashes[k][1],
+                           series[k].markers, shapes[k]});
+    if (!o.switch_times.empty() && !o.label_switches)
+      entries.push_back({"target " + o.switch_kind, kSwitch, std::max(1.5f, st.line_px * 1.4f), 6 * st.line_px,
+                         4 * st.line_px, false, MarkerShape::Circle});
+  }
+  const bool legend = !entries.empty();
+  const float legend_total = legendWidth(entries, st);
 
   const int left = static_cast<int>(font * 1.9f + label_w + font * 0.9f);
   const int right = static_cast<int>(std::max(font * 1.2f, legend_total + font * 0.6f));
@@ -190,7 +198,7 @@ Viewport addChart(Scene& scene, const Viewport& area, const std::vector<PlotSeri
   for (std::size_t k = 0; k < series.size(); ++k) {
     const auto& s = series[k];
     bool open = false;
-    for (std::size_t i = 0; i < s.x.size(); ++i) {
+    for (std::size_t i = 0; s.lines && i < s.x.size(); ++i) {
       if (!usable(s.y[i]) || !std::isfinite(s.x[i])) {
         open = false;
         continue;
@@ -201,10 +209,10 @@ Viewport addChart(Scene& scene, const Viewport& area, const std::vector<PlotSeri
     }
     if (!s.markers || s.x.empty()) continue;
     // About 10 markers, staggered between series so that they do not sit on each other.
-    const std::size_t every = std::max<std::size_t>(1, s.x.size() / 10);
+    const std::size_t every = s.lines ? std::max<std::size_t>(1, s.x.size() / 10) : 1;  // a scatter: every point
     for (std::size_t i = (k * every / std::max<std::size_t>(1, series.size())) % every; i < s.x.size(); i += every)
       if (usable(s.y[i]) && std::isfinite(s.x[i]))
-        scene.markers.push_back({px(s.x[i]), clampY(py(s.y[i])), font * 0.55f, shapes[k], colors[k]});
+        scene.markers.push_back({px(s.x[i]), clampY(py(s.y[i])), font * (s.lines ? 0.55f : 0.85f), shapes[k], colors[k]});
   }
 
   scene.addFrame(plot, st.line_px * 1.2f, kInk);
@@ -214,26 +222,31 @@ Viewport addChart(Scene& scene, const Viewport& area, const std::vector<PlotSeri
   if (!o.title.empty())
     scene.addText(plot.x + plot.width * 0.5f, static_cast<float>(area.y) + font * 1.2f, st.title_px, TextItem::Align::Center,
                   o.title, kInk);
-  if (!any_y)
+  if (!has_data)
     scene.addText(plot.x + plot.width * 0.5f, plot.y + plot.height * 0.5f, font, TextItem::Align::Center, "no data",
                   {120, 120, 120});
 
-  if (legend) {
-    const float lx = X1 + font * 0.9f, line_h = font * 1.6f;
-    float y = Y0 + line_h * 0.5f;
-    for (std::size_t k = 0; k < series.size(); ++k) {
-      if (series[k].label.empty()) continue;
-      scene.addLine(lx, y, lx + swatch, y, line_w, colors[k], dashes[k][0], dashes[k][1]);
-      if (series[k].markers) scene.markers.push_back({lx + swatch * 0.5f, y, font * 0.55f, shapes[k], colors[k]});
-      scene.addText(lx + swatch + legend_pad, y, font, TextItem::Align::Left, series[k].label, kInk);
-      y += line_h;
-    }
-    if (switch_entry) {
-      scene.addLine(lx, y, lx + swatch, y, std::max(1.5f, st.line_px * 1.4f), kSwitch, 6 * st.line_px, 4 * st.line_px);
-      scene.addText(lx + swatch + legend_pad, y, font, TextItem::Align::Left, switch_legend, kInk);
-    }
-  }
+  if (legend) addLegend(scene, X1 + font * 0.9f, Y0, entries, st);
   return plot;
+}
+
+float legendWidth(const std::vector<LegendEntry>& entries, const Style& style) {
+  if (entries.empty()) return 0.0f;
+  const float font = style.font_px;
+  float widest = 0;
+  for (const auto& e : entries) widest = std::max(widest, textWidth(e.label, font));
+  return font * 0.6f * 2 + font * 2.6f + widest + font * 0.8f;  // pads, swatch, text, margin
+}
+
+void addLegend(Scene& scene, float x, float y_top, const std::vector<LegendEntry>& entries, const Style& style) {
+  const float font = style.font_px, swatch = font * 2.6f, pad = font * 0.6f, line_h = font * 1.6f;
+  float y = y_top + line_h * 0.5f;
+  for (const auto& e : entries) {
+    if (e.line_px > 0) scene.addLine(x, y, x + swatch, y, e.line_px, e.color, e.dash_px, e.gap_px);
+    if (e.marker) scene.markers.push_back({x + swatch * 0.5f, y, font * 0.55f, e.shape, e.color});
+    scene.addText(x + swatch + pad, y, font, TextItem::Align::Left, e.label, kInk);
+    y += line_h;
+  }
 }
 
 }  // namespace swarm::render

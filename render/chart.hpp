@@ -4,6 +4,8 @@
 // Used by error.png, compare.png and the figure's error row. Private to render/.
 #pragma once
 
+#include <array>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -23,8 +25,24 @@ struct ChartOptions {
   bool legend = true;                // entries right of the plot, never over the data
   bool label_switches = false;       // switch_kind written at the top of each switch line (no legend)
   int plot_left = -1, plot_right = -1;  // when >= 0: the plot's x extent (px), to align with panels
+  // When set (lo < hi, finite; lo > 0 on a log axis): the data range the axes are built for, in place
+  // of the series' own, so that several charts share one scale (panels of a figure).
+  std::optional<std::array<double, 2>> x_data_range, y_data_range;
   Style style;
 };
+
+// One legend row: a line sample (where line_px > 0), its marker, the label.
+struct LegendEntry {
+  std::string label;
+  Rgb color;
+  float line_px = 1, dash_px = 0, gap_px = 0;
+  bool marker = true;
+  MarkerShape shape = MarkerShape::Circle;
+};
+// The width (px) the legend's column takes beside a plot, margins included (0 without entries).
+float legendWidth(const std::vector<LegendEntry>& entries, const Style& style);
+// Draws the entries top to bottom from (x, y_top), x the column's left edge.
+void addLegend(Scene& scene, float x, float y_top, const std::vector<LegendEntry>& entries, const Style& style);
 
 // Draws the chart into `area`; returns the plot rectangle. Throws InputError for a series whose
 // sizes disagree.

@@ -273,5 +273,59 @@ TEST(SnapshotFigure, ColumnsShowTheirSnapshotsInOrder) {
 }
 
 // Regenerates the images in docs/: SWARM_RENDER_DOC_DIR=docs/images ./render_tests --gtest_filter=*Docs*
+
+// Small multiples: every panel gets the same axes (the range of all panels' data), so a panel whose
+// own data spans 0.01..0.1 shows the same tick labels as one spanning 1..10; one legend names each
+// label once, whichever panels it appears in; a panel without data says so.
+TEST(PanelPlot, PanelsShareTheirScalesAndOneLegend) {
+  const auto series = [](const std::string& label, double y_from, double y_to, double x_to) {
+    PlotSeries s;
+    s.label = label;
+    for (int i = 0; i <= 20; ++i) {
+      s.x.push_back(x_to * i / 20.0);
+      s.y.push_back(y_from * std::pow(y_to / y_from, i / 20.0));
+    }
+    return s;
+  };
+  PlotSeries empty_series;
+  empty_series.label = "b";
+  const std::vector<PlotPanel> panels = {{"high", {series("a", 10, 1, 5), series("b", 2, 1, 5)}},
+                                         {"low", {series("a", 0.1, 0.01, 10)}},
+                                         {"empty", {empty_series}}};
+  PanelPlotOptions o;
+  o.title = "three panels";
+  const Scene scene = panelPlotScene(panels, o);
+  ASSERT_GE(scene.width, 3 * o.panel_width_px);
+  // The texts inside each panel's column, but its title, in drawing order.
+  const auto panelTexts = [&](int k) {
+    std::vector<std::string> texts;
+    for (const auto& item : scene.texts)
+      if (item.x >= k * o.panel_width_px && item.x < (k + 1) * o.panel_width_px && item.text != panels[k].title &&
+          item.text != o.title && item.text != "no data")
+        texts.push_back(item.text);
+    std::sort(texts.begin(), texts.end());
+    return texts;
+  };
+  const auto high = panelTexts(0), low = panelTexts(1), empty = panelTexts(2);
+  EXPECT_EQ(high, low);
+  EXPECT_EQ(high, empty);
+  // The shared y axis runs over the decades 10^-2 .. 10^1 and the x axis to 10: each panel has
+  // those tick labels (alone, the high panel's would start at 10^0, the low panel's end at 10^-1).
+  for (const char* tick : {"10⁻²", "10¹", "10"}) {
+    std::string all;
+    for (const auto& t : high) all += t + " ";
+    EXPECT_NE(std::find(high.begin(), high.end(), tick), high.end()) << tick << " not in " << all;
+  }
+  const auto count = [&](const std::string& text) {
+    return std::count_if(scene.texts.begin(), scene.texts.end(), [&](const TextItem& t) { return t.text == text; });
+  };
+  EXPECT_EQ(count("a"), 1);  // the legend, once
+  EXPECT_EQ(count("b"), 1);
+  EXPECT_EQ(count("no data"), 1);
+  EXPECT_THROW(panelPlotScene({}, o), InputError);
+  o.panel_width_px = 100;
+  EXPECT_THROW(panelPlotScene(panels, o), InputError);
+}
+
 }  // namespace
 }  // namespace swarm::render
