@@ -61,7 +61,7 @@ target_link_libraries(swarm_batch PUBLIC swarm_scenario PRIVATE swarm_warnings P
 add_executable(sweep apps/sweep.cpp)
 target_link_libraries(sweep PRIVATE swarm_batch swarm_warnings)
 add_executable(robustness apps/robustness.cpp)
-target_link_libraries(robustness PRIVATE swarm_batch swarm_render swarm_warnings PkgConfig::TOMLPP)
+target_link_libraries(robustness PRIVATE swarm_batch swarm_render swarm_warnings)
 # Central vs distributed density estimation (docs/distributed.md).
 add_executable(distributed apps/distributed.cpp)
 target_link_libraries(distributed PRIVATE swarm_batch swarm_render swarm_warnings)

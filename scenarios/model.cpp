@@ -4,6 +4,7 @@
 
 #include <swarm/common/format.hpp>
 #include <swarm/common/text.hpp>
+#include <swarm/scenario/factory.hpp>
 #include <swarm/scenario/registry.hpp>
 
 #include <algorithm>
@@ -228,6 +229,11 @@ std::vector<std::string> validateConfig(const ScenarioConfig& config) {
   check(registry.controller(spec.parts.controller), "controller");
   check(registry.targetSchedule(spec.parts.target_schedule), "target schedule");
   for (const auto& behaviour : registry.behaviours()) check(behaviour, "behaviour");
+  // The law against what the estimator and the plant give it: refused here, so that --print-config
+  // and the batch tools' checks refuse it before anything runs, as the factory would.
+  const ControllerRegistration& law = registry.controller(spec.parts.controller);
+  const EstimatorRegistration& estimator = registry.estimator(spec.parts.estimator);
+  checkControllerFits(law.traits, law.name, estimator.traits, estimator.name, spec.plant_traits, spec.parts.plant);
   for (const auto& p : registry.plants()) warnAboutUnusedPart(config, p, "plant", spec.parts.plant, "plant", warnings);
   for (const auto& e : registry.estimators())
     warnAboutUnusedPart(config, e, "estimator", spec.parts.estimator, "estimator", warnings);

@@ -79,6 +79,9 @@ std::string parameterCatalogText() {
   for (const auto& r : registry.plants()) text += "part plant " + r.name + "\n";
   for (const auto& r : registry.estimators()) text += "part estimator " + r.name + "\n";
   for (const auto& r : registry.controllers()) text += "part controller " + r.name + "\n";
+  // What a robot running each law must know (the benchmark's column), from the law's own traits.
+  for (const auto& r : registry.controllers())
+    text += "knowledge controller " + r.name + " " + controllerKnowledgeText(r.traits) + "\n";
   for (const auto& r : registry.targetSchedules()) text += "part target-schedule " + r.name + "\n";
   return text;
 }

@@ -55,6 +55,13 @@ const char* knowledgeName(RobotKnowledge knowledge) {
   return "?";
 }
 
+std::string controllerKnowledgeText(const ControllerTraits& traits) {
+  std::string text = knowledgeName(traits.knowledge);
+  if (traits.either_estimate) text += " or its own estimate (with a distributed estimator)";
+  if (traits.needs_headings) text += "; steers by headings";
+  return text;
+}
+
 const char* stageName(Stage stage) {
   switch (stage) {
     case Stage::Kde: return "density estimate";

@@ -63,21 +63,6 @@ std::vector<double> parseRadii(const std::string& text) {
   return radii;
 }
 
-// A comma-separated list of names, each once.
-std::vector<std::string> parseNames(const std::string& text, const std::string& flag) {
-  std::vector<std::string> names;
-  std::stringstream list(text);
-  for (std::string name; std::getline(list, name, ',');) {
-    name = swarm::trim(name);
-    if (name.empty()) throw swarm::InputError(flag + ": an empty name in '" + text + "'");
-    if (std::find(names.begin(), names.end(), name) != names.end())
-      throw swarm::InputError(flag + ": '" + name + "' is listed twice; give each once");
-    names.push_back(name);
-  }
-  if (names.empty()) throw swarm::InputError(flag + ": give at least one name");
-  return names;
-}
-
 std::vector<b::ToolOption> toolOptions(Options& o) {
   std::vector<b::ToolOption> options;
   options.push_back(b::textOption("scenario", "NAME",
@@ -98,7 +83,7 @@ std::vector<b::ToolOption> toolOptions(Options& o) {
   b::ToolOption estimators{"estimators", "A,B",
                            "the central estimators, each a row with the controller feedback (default kde)", nullptr};
   estimators.apply = [&o](const std::string& value) {
-    parseNames(value, "--estimators");
+    b::parseNameList(value, "--estimators");
     o.estimators = value;
   };
   options.push_back(estimators);
@@ -128,7 +113,7 @@ struct Setting {
 
 std::vector<Setting> buildSettings(const Options& o) {
   std::vector<Setting> settings;
-  for (const std::string& estimator : parseNames(o.estimators, "--estimators"))
+  for (const std::string& estimator : b::parseNameList(o.estimators, "--estimators"))
     settings.push_back(Setting{estimator == "kde" ? "central" : "central_" + estimator, "central", NAN,
                                {{"estimator", estimator}, {"controller", "feedback"}}});
   for (const double r : parseRadii(o.radii)) {
@@ -305,7 +290,7 @@ int distributedMain(int argc, char** argv) {
   const b::ScenarioProgram program = b::findScenarioProgram(opt.scenario, b::selfExecutablePath(argv[0]));
   const std::string& exe = program.executable;
   program.requirePart("plant", opt.plant, "--plant");
-  for (const std::string& estimator : parseNames(opt.estimators, "--estimators"))
+  for (const std::string& estimator : b::parseNameList(opt.estimators, "--estimators"))
     program.requirePart("estimator", estimator, "--estimators");
   const std::string out =
       opt.out_dir.empty() ? "out/distributed_" + std::filesystem::path(opt.scenario).filename().string() : opt.out_dir;

@@ -14,8 +14,6 @@
 #include <swarm/scenario/run.hpp>
 #include <swarm/scenario/run_directory.hpp>
 
-#include <toml++/toml.h>
-
 #include <chrono>
 #include <iterator>
 #include <cmath>
@@ -116,30 +114,7 @@ std::string usage(const std::vector<b::ToolOption>& options) {
          "\nexit codes: 0 all runs ok, 1 some run failed, 2 bad input, 130/143 interrupted (restart to resume)\n";
 }
 
-// What the scenario resolves to with the fixed parameters (its --print-config): N, arena, sigma.
-struct ScenarioFacts {
-  double robots = 0, area_m2 = 0, sigma = 0;
-};
-
-ScenarioFacts queryScenario(const std::string& exe, const std::string& scenario, const std::vector<std::string>& query) {
-  std::string printed;
-  if (b::runCapture(exe, query, &printed) != 0) {
-    while (!printed.empty() && printed.back() == '\n') printed.pop_back();
-    throw swarm::InputError("the parameters are rejected by " + scenario + ": " + printed);
-  }
-  toml::table config;
-  try {
-    config = toml::parse(printed);
-  } catch (const toml::parse_error& e) {
-    throw std::runtime_error(scenario + " --print-config did not print TOML: " + std::string(e.description()));
-  }
-  const auto number = [&](const char* key) {
-    const auto v = config[key].value<double>();
-    if (!v) throw std::runtime_error(std::string("--print-config of the scenario lacks '") + key + "'");
-    return *v;
-  };
-  return ScenarioFacts{number("robots"), number("arena-width") * number("arena-height"), number("sigma")};
-}
+using b::ScenarioFacts;
 
 struct Setting {
   std::string name, physics, controller;
@@ -481,7 +456,7 @@ int robustnessMain(int argc, char** argv) {
   if (!opt.duration.empty()) fixed.emplace_back("duration", opt.duration);
   std::vector<std::string> query{"--print-config"};
   for (const auto& [k, v] : fixed) query.push_back("--set"), query.push_back(k + "=" + v);
-  const ScenarioFacts facts = queryScenario(exe, opt.scenario, query);
+  const ScenarioFacts facts = b::queryScenarioFacts(exe, opt.scenario, query);
   const std::vector<Setting> settings = buildSettings(facts, opt);
   const std::vector<b::RunSpec> runs = buildRuns(settings, fixed, opt.seeds);
   // Each setting must be accepted by the scenario (e.g. a radius too large for the arena) before anything runs.

@@ -87,7 +87,11 @@ ScenarioCatalog ScenarioCatalog::parse(const std::string& listing) {
     if (kind == "parameter" && lines >> a) catalog.parameters[a] = a;
     else if (kind == "alias" && lines >> a >> b) catalog.parameters[a] = b;
     else if (kind == "part" && lines >> a >> b) catalog.parts[a].push_back(b);
-    else throw std::runtime_error("--list-parameters printed an unexpected line starting '" + kind + "'");
+    else if (kind == "knowledge" && lines >> a >> b && a == "controller") {
+      std::string text;
+      std::getline(lines, text);
+      catalog.controller_knowledge[b] = trim(text);
+    } else throw std::runtime_error("--list-parameters printed an unexpected line starting '" + kind + "'");
   }
   return catalog;
 }
@@ -106,6 +110,17 @@ std::string ScenarioCatalog::suggest(const std::string& key) const {
     if (d < best) best = d, best_name = canonical_name;
   }
   if (best_name.empty() || best > std::max<std::size_t>(2, wanted.size() / 3)) return "";
+  return "did you mean '" + best_name + "'?";
+}
+
+std::string ScenarioCatalog::suggestPart(const std::string& kind, const std::string& name) const {
+  std::size_t best = std::string::npos;
+  std::string best_name;
+  for (const std::string& known : partsOf(kind)) {
+    const std::size_t d = editDistance(name, known);
+    if (d < best) best = d, best_name = known;
+  }
+  if (best_name.empty() || best > std::max<std::size_t>(2, name.size() / 3)) return "";
   return "did you mean '" + best_name + "'?";
 }
 
@@ -132,8 +147,39 @@ ScenarioCatalog queryScenarioCatalog(const std::string& executable) {
 
 void ScenarioProgram::requirePart(const std::string& kind, const std::string& part, const std::string& flag) const {
   const std::vector<std::string>& known = catalog.partsOf(kind);
-  if (std::find(known.begin(), known.end(), part) == known.end())
-    throw InputError(flag + ": unknown " + kind + " '" + part + "' of " + name + "; " + name + " has " + joinNames(known));
+  if (std::find(known.begin(), known.end(), part) == known.end()) {
+    const std::string hint = catalog.suggestPart(kind, part);
+    throw InputError(flag + ": unknown " + kind + " '" + part + "' of " + name + (hint.empty() ? "" : " (" + hint + ")") +
+                     "; " + name + " has " + joinNames(known));
+  }
+}
+
+ScenarioFacts queryScenarioFacts(const std::string& executable, const std::string& scenario,
+                                 const std::vector<std::string>& query) {
+  std::string printed;
+  if (runCapture(executable, query, &printed) != 0) {
+    while (!printed.empty() && printed.back() == '\n') printed.pop_back();
+    throw InputError("the parameters are rejected by " + scenario + ": " + printed);
+  }
+  toml::table config;
+  try {
+    config = toml::parse(printed);
+  } catch (const toml::parse_error& e) {
+    throw std::runtime_error(scenario + " --print-config did not print TOML: " + std::string(e.description()));
+  }
+  const auto number = [&](const char* key) {
+    const auto v = config[key].value<double>();
+    if (!v) throw std::runtime_error(std::string("--print-config of the scenario lacks '") + key + "'");
+    return *v;
+  };
+  ScenarioFacts facts;
+  facts.robots = number("robots");
+  facts.area_m2 = number("arena-width") * number("arena-height");
+  facts.sigma = number("sigma");
+  facts.duration_s = number("duration");
+  facts.settling_metric = config["settling-metric"].value<std::string>().value_or("");
+  facts.settling_epsilon = config["settling-epsilon"].value<double>().value_or(kNaN);
+  return facts;
 }
 
 std::string gridScenario(const std::string& text, const std::string& path) {

@@ -303,18 +303,23 @@ std::string finalLine(const std::string& prefix, const PoolResult& r, double sec
   return buf;
 }
 
-void checkSettingAccepted(const std::string& executable, const std::string& scenario, std::vector<std::string> query,
-                          const std::string& setting, const std::vector<Assignment>& varied) {
+std::optional<std::string> settingRejection(const std::string& executable, std::vector<std::string> query,
+                                            const std::vector<Assignment>& varied) {
   for (const auto& [k, v] : varied) query.push_back("--set"), query.push_back(k + "=" + v);
   std::string text;
-  if (runCapture(executable, query, &text) != 0) {
-    while (!text.empty() && text.back() == '\n') text.pop_back();
-    throw InputError("setting '" + setting + "' is rejected by " + scenario + ": " + text);
-  }
+  if (runCapture(executable, query, &text) == 0) return std::nullopt;
+  while (!text.empty() && text.back() == '\n') text.pop_back();
+  return text;
+}
+
+void checkSettingAccepted(const std::string& executable, const std::string& scenario, std::vector<std::string> query,
+                          const std::string& setting, const std::vector<Assignment>& varied) {
+  if (const auto text = settingRejection(executable, std::move(query), varied))
+    throw InputError("setting '" + setting + "' is rejected by " + scenario + ": " + *text);
 }
 
 BatchRuns runReportBatch(const std::string& tool, const std::string& executable, const std::vector<RunSpec>& runs,
-                         const std::string& out, const std::string& runs_dir, int jobs) {
+                         const std::string& out, const std::string& runs_dir, int jobs, bool write_runs_csv) {
   makeWritableDirectory(runs_dir);
   PoolOptions pool;
   pool.jobs = jobs;
@@ -324,7 +329,7 @@ BatchRuns runReportBatch(const std::string& tool, const std::string& executable,
   for (const auto& [name, log] : batch.result.failures)
     std::fprintf(stderr, "%s: run %s failed; see %s\n", tool.c_str(), name.c_str(), log.c_str());
   batch.figures = readAllRunFigures(runs, runs_dir, tool);
-  writeFileAtomically(out + "/runs.csv", sweepCsv(runs, batch.figures));
+  if (write_runs_csv) writeFileAtomically(out + "/runs.csv", sweepCsv(runs, batch.figures));
   return batch;
 }
 

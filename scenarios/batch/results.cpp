@@ -43,9 +43,25 @@ std::optional<Summary> parseSummary(const std::string& json_text) {
   const auto unquoted = [](const std::string& text) {  // readJsonScalars keeps a string's leading '"'
     return !text.empty() && text.front() == '"' ? text.substr(1) : text;
   };
+  const auto nested = [&](const char* path, double* out) {  // a full path: "evaluation.hellinger_final"
+    if (const auto v = jsonNumber(*document, path)) *out = *v;
+  };
+  nested("evaluation.hellinger_final", &s.hellinger_final);
+  nested("evaluation.total_variation_final", &s.total_variation_final);
+  nested("evaluation.l2_error_reference_final", &s.l2_error_reference_final);
+  nested("evaluation.settling_epsilon", &s.settling_epsilon);
+  nested("evaluation.max_overlap_run_m", &s.max_overlap_run_m);
+  nested("effort.path_length_mean_m", &s.path_length_mean_m);
+  nested("effort.integrated_speed_squared_mean_m2_per_s", &s.integrated_speed_squared_mean_m2_per_s);
+  nested("parameters.robots", &s.robots);
+  if (const auto settling = scalars.find("evaluation.settling_time_s"); settling != scalars.end())
+    s.settling_time_s = settling->second == "null" ? std::numeric_limits<double>::infinity()
+                                                   : jsonNumber(*document, "evaluation.settling_time_s").value_or(kNaN);
   const auto version = scalars.find("version"), commit = scalars.find("git_commit");
   if (version != scalars.end())
     s.version = unquoted(version->second) + (commit != scalars.end() ? " (git " + unquoted(commit->second) + ")" : "");
+  if (const auto metric = scalars.find("evaluation.settling_metric"); metric != scalars.end())
+    s.settling_metric = unquoted(metric->second);
   return s;
 }
 
@@ -165,6 +181,7 @@ RunFigures readRunFigures(const std::string& run_dir) {
   if (metrics.rows() == 0) return f;
   f.t = metrics.column("t");
   f.l2_error = metrics.column("l2_error");
+  if (metrics.values.count("hellinger") != 0) f.hellinger = metrics.column("hellinger");
   f.plateau = plateau(f.l2_error);
   f.time_to_2x = timeToWithin(f.t, f.l2_error, 2.0, f.plateau);
   const auto& overlap = metrics.column("max_overlap");

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstdlib>
 
+#include <swarm/common/text.hpp>
 #include <swarm/common/types.hpp>
 #include <swarm/scenario/config.hpp>
 
@@ -102,6 +103,22 @@ void parseToolOptions(int argc, const char* const* argv, const std::vector<ToolO
       throw InputError("--" + flag + (value.empty() ? "" : " = '" + value + "'") + ": " + error.what());
     }
   }
+}
+
+std::vector<std::string> parseNameList(const std::string& text, const std::string& flag) {
+  std::vector<std::string> names;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t comma = text.find(',', start);
+    const std::string name = trim(text.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
+    if (name.empty()) throw InputError(flag + ": an empty name in '" + text + "'");
+    if (std::find(names.begin(), names.end(), name) != names.end())
+      throw InputError(flag + ": '" + name + "' is listed twice; give each once");
+    names.push_back(name);
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return names;
 }
 
 std::string toolOptionsHelp(const std::vector<ToolOption>& options) {

@@ -19,6 +19,7 @@ void registerNoController(PartRegistry& registry) {
   ControllerRegistration r;
   r.name = "none";
   r.description = "zero velocity targets (open loop): the robots only diffuse";
+  r.traits.knowledge = RobotKnowledge::Nothing;  // open loop: it reads neither positions nor an estimate
   r.build = [](const PartBuildContext&) { return std::make_unique<NoController>(); };
   registry.add(std::move(r));
 }

@@ -44,6 +44,9 @@ struct ScenarioCatalog {
   std::map<std::string, std::string> parameters;  // name or alias -> canonical name
   // "plant" / "estimator" / "controller" / "target-schedule" -> names
   std::map<std::string, std::vector<std::string>> parts;
+  // controller name -> what its robots must know (controllerKnowledgeText); absent for a program
+  // whose listing has no such lines
+  std::map<std::string, std::string> controller_knowledge;
   static ScenarioCatalog parse(const std::string& listing);
   bool operator==(const ScenarioCatalog&) const = default;
   // The canonical name of a parameter or alias ('_' and '-' alike); "" if the program has none.
@@ -52,6 +55,8 @@ struct ScenarioCatalog {
   std::string suggest(const std::string& key) const;
   // The registered names of one kind of part ("controller"), as the program lists them.
   const std::vector<std::string>& partsOf(const std::string& kind) const;
+  // "did you mean 'NAME'?" for an unknown part of that kind ("" if nothing is close).
+  std::string suggestPart(const std::string& kind, const std::string& name) const;
 };
 // Runs `executable --list-parameters`. Throws InputError naming the executable if it is not a
 // scenario program (it does not list its parameters: sweep, robustness, engine_demo ...).
@@ -63,7 +68,8 @@ struct ScenarioProgram {
   std::string name;        // as given (an executable name or a path)
   std::string executable;  // the path that runs
   ScenarioCatalog catalog;
-  // Checks a part name against the program's parts of that kind; InputError naming `flag` and listing them.
+  // Checks a part name against the program's parts of that kind; InputError naming `flag`, suggesting
+  // a close name and listing them.
   void requirePart(const std::string& kind, const std::string& name, const std::string& flag) const;
 };
 // `scenario` is an executable name in the directory of self_path (the batch tool's own), or a path
@@ -113,6 +119,16 @@ struct Summary {
   double required_area_fraction = std::numeric_limits<double>::quiet_NaN();
   bool capped = false;   // packing.capped: --feasible-target lowered the target's peak to the limit
   std::string version;  // "version (git commit)" of the run's executable ("" if absent)
+  // The law-independent figures (summary.json "evaluation", "effort", "parameters"); NaN where the
+  // run's summary lacks them (an older run, the evaluation off, no effort behaviour).
+  static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  double hellinger_final = kNaN, total_variation_final = kNaN, l2_error_reference_final = kNaN;
+  double settling_time_s = kNaN;  // +inf where the run never settled (null), NaN where absent
+  std::string settling_metric;    // evaluation.settling_metric ("" if absent)
+  double settling_epsilon = kNaN;
+  double max_overlap_run_m = kNaN;  // evaluation.max_overlap_run_m
+  double path_length_mean_m = kNaN, integrated_speed_squared_mean_m2_per_s = kNaN;  // effort.*
+  double robots = kNaN;             // parameters.robots
 };
 // Null if the file is absent or does not parse (a truncated or foreign file).
 std::optional<Summary> readSummary(const std::string& path);
@@ -144,6 +160,7 @@ struct RunFigures {
   // Mean of metrics.csv's heading_error over the samples after t = 0 (plants with headings; else NaN).
   double mean_heading_error = kNaN;
   std::vector<double> t, l2_error;  // the run's error curve (for plots)
+  std::vector<double> hellinger;    // its bin-histogram Hellinger curve, where metrics.csv has one
   std::string problem;              // why metrics.csv gave no figures ("" if it did or there is none)
 };
 RunFigures readRunFigures(const std::string& run_dir);
@@ -185,16 +202,31 @@ std::string finalLine(const std::string& prefix, const PoolResult& result, doubl
 // tools check every setting so before anything runs.
 void checkSettingAccepted(const std::string& executable, const std::string& scenario, std::vector<std::string> query,
                           const std::string& setting, const std::vector<Assignment>& varied);
+// The scenario's message (its stderr, e.g. "transport: error: ...") where it refuses `query` with
+// those assignments; empty where it accepts them.
+std::optional<std::string> settingRejection(const std::string& executable, std::vector<std::string> query,
+                                            const std::vector<Assignment>& varied);
 
-// A report tool's runs (robustness, distributed): runs_dir created, the pool run with the stop
-// signals forwarded, each failure named on stderr as "<tool>: run NAME failed; see LOG", the
-// figures read and out/runs.csv written.
+// What the scenario resolves to under a --print-config command line (`query`, with its --set):
+// the numbers the report tools print. Throws InputError("the parameters are rejected by SCENARIO:
+// its message") where the scenario refuses them.
+struct ScenarioFacts {
+  double robots = 0, area_m2 = 0, sigma = 0, duration_s = 0;
+  std::string settling_metric;  // settling-metric ("" if the program has none)
+  double settling_epsilon = std::numeric_limits<double>::quiet_NaN();
+};
+ScenarioFacts queryScenarioFacts(const std::string& executable, const std::string& scenario,
+                                 const std::vector<std::string>& query);
+
+// A report tool's runs (robustness, distributed, benchmark): runs_dir created, the pool run with the
+// stop signals forwarded, each failure named on stderr as "<tool>: run NAME failed; see LOG", the
+// figures read and out/runs.csv written (sweepCsv; a tool with a table of its own passes false).
 struct BatchRuns {
   PoolResult result;
   std::vector<RunFigures> figures;
 };
 BatchRuns runReportBatch(const std::string& tool, const std::string& executable, const std::vector<RunSpec>& runs,
-                         const std::string& out, const std::string& runs_dir, int jobs);
+                         const std::string& out, const std::string& runs_dir, int jobs, bool write_runs_csv = true);
 
 // --- the tools' own command lines ------------------------------------------------------------
 
@@ -224,6 +256,9 @@ std::vector<Assignment> checkAssignments(const ScenarioCatalog& catalog, const s
 // *positional, or are an error when it is null. Throws InputError naming the flag, value and range.
 void parseToolOptions(int argc, const char* const* argv, const std::vector<ToolOption>& options,
                       std::vector<std::string>* positional, bool* help);
+// "A,B,C": the names, trimmed, each once. Throws InputError naming `flag`: an empty name, a name
+// listed twice, no name.
+std::vector<std::string> parseNameList(const std::string& text, const std::string& flag);
 // The options' lines for --help.
 std::string toolOptionsHelp(const std::vector<ToolOption>& options);
 

@@ -187,6 +187,9 @@ struct ControllerTraits {
   bool either_estimate = false;
   bool needs_headings = false;  // refused on a plant without headings
 };
+// One line for reports: knowledgeName, and where it applies "or its own estimate (with a distributed
+// estimator)" and "; steers by headings".
+std::string controllerKnowledgeText(const ControllerTraits& traits);
 
 class Controller : public PartOutputs {
  public:

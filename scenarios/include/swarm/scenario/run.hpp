@@ -53,7 +53,8 @@ struct ParsedCommandLine {
 };
 
 // What --list-parameters prints: one line per parameter ("parameter NAME"), alias ("alias ALIAS
-// NAME") and part ("part KIND NAME") of this process's registry.
+// NAME") and part ("part KIND NAME") of this process's registry, and per controller what its robots
+// must know ("knowledge controller NAME TEXT", controllerKnowledgeText).
 std::string parameterCatalogText();
 
 // Defaults -> --config file -> flags -> --set (in order). Throws InputError for unknown flags,
