@@ -76,7 +76,8 @@ install(TARGETS swarm_common swarm_control swarm_engine swarm_render swarm_scena
   EXPORT swarmfieldTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY common/include/ control/include/ engine/include/ render/include/ scenarios/include/
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-install(TARGETS transport obstacles crowding mixed failures relay spell large large10k sweep robustness distributed engine_demo
+install(TARGETS transport obstacles crowding mixed failures relay spell large large10k sweep robustness distributed benchmark
+  engine_demo
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(EXPORT swarmfieldTargets NAMESPACE swarmfield:: DESTINATION ${SWARM_CMAKE_DIR})
 configure_package_config_file(cmake/swarmfieldConfig.cmake.in ${CMAKE_BINARY_DIR}/swarmfieldConfig.cmake

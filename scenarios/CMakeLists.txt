@@ -54,7 +54,7 @@ target_link_libraries(engine_demo PRIVATE swarm_scenario swarm_warnings)
 # Batches of runs: child processes of a scenario executable, a local job pool, results
 # read back from the runs' files. `sweep` can also spread its runs over MPI ranks.
 add_library(swarm_batch batch/grid_file.cpp batch/job_pool.cpp batch/results.cpp batch/tables.cpp
-  batch/tool_options.cpp)
+  batch/tool_options.cpp batch/benchmark.cpp)
 target_include_directories(swarm_batch PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(swarm_batch PUBLIC swarm_scenario PRIVATE swarm_warnings PkgConfig::TOMLPP)
@@ -62,6 +62,10 @@ add_executable(sweep apps/sweep.cpp)
 target_link_libraries(sweep PRIVATE swarm_batch swarm_warnings)
 add_executable(robustness apps/robustness.cpp)
 target_link_libraries(robustness PRIVATE swarm_batch swarm_render swarm_warnings)
+# Laws x plants x seeds, ranked on law-independent metrics (docs/benchmark.md).
+add_executable(benchmark apps/benchmark.cpp)
+target_link_libraries(benchmark PRIVATE swarm_batch swarm_warnings)
+add_dependencies(benchmark transport)
 # Central vs distributed density estimation (docs/distributed.md).
 add_executable(distributed apps/distributed.cpp)
 target_link_libraries(distributed PRIVATE swarm_batch swarm_render swarm_warnings)

@@ -25,6 +25,10 @@ target_link_libraries(scenario_tests PRIVATE swarm_batch)
 add_test(NAME sweep_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sweep_cli_test.sh $<TARGET_FILE_DIR:sweep>)
 set_tests_properties(sweep_cli PROPERTIES LABELS "cli" TIMEOUT 300)
 add_dependencies(scenario_tests sweep robustness)
+# The benchmark: its statistics in-process, its command end to end (the executable, next to transport).
+target_sources(scenario_tests PRIVATE benchmark_test.cpp)
+target_compile_definitions(scenario_tests PRIVATE SWARM_BENCHMARK_EXE="$<TARGET_FILE:benchmark>")
+add_dependencies(scenario_tests benchmark)
 
 # The built-in scenarios: semantics in-process, then every executable end to end.
 target_sources(scenario_tests PRIVATE suite_test.cpp)
