@@ -370,8 +370,8 @@ std::string benchmarkReportMarkdown(const std::vector<BenchmarkCell>& cells,
       "Columns:\n\n"
       "- **law**: the controller, with `:ESTIMATOR` where it runs on an estimator other than the scenario's; ranked "
       "by the median final Hellinger distance.\n"
-      "- **robots must know**: what a robot running the law must know (the law's declared knowledge: nothing, a local "
-      "sensor value, its own position, the central estimate, or its own estimate from neighbours).\n"
+      "- **robots must know**: what a robot running the law must know to run it (the law's declared knowledge, "
+      "as the scenario lists it: from nothing or a local sensor value up to the central estimate).\n"
       "- **final Hellinger**: between the robots' bin histogram and p*'s bin masses at the end (summary.json "
       "`evaluation.hellinger_final`): no density estimate, so a law without a KDE is judged alike. Its floor for "
       "N robots in B bins is about sqrt((B - 1) / (8 N)).\n"
@@ -501,11 +501,15 @@ std::vector<std::string> writeBenchmarkFigures(const std::string& out, const std
   // (c) Settling time against N: only where the axis is the robot count.
   if (setup.axis == "robots") {
     panels.clear();
+    std::set<std::string> settled;  // laws with a settling time somewhere; the others say so in the legend
+    for (std::size_t i = 0; i < cells.size(); ++i)
+      if (std::isfinite(stats[i].settling.median)) settled.insert(cells[i].law.name);
     for (const std::string& plant : setup.plants) {
       r::PlotPanel panel;
       panel.title = plant;
       for (const std::string& law : laws) {
         r::PlotSeries s = styled(law);
+        if (settled.count(law) == 0 && s.label == law) s.label += " (never settled)";
         for (const std::string& value : values) {
           const std::ptrdiff_t i = find(law, plant, value);
           if (i < 0) continue;
