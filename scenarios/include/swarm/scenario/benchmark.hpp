@@ -27,9 +27,10 @@ struct BenchmarkPreset {
   int seeds = 0;
 };
 // The default is the paper's N = 1,024 on the transport scenario; --quick halves N (the Hellinger
-// floor sqrt((B - 1) / (8 N)) = 0.12 at 8 x 8 bins stays below the settling epsilon 0.2) and runs 5 s.
+// floor sqrt((B - 1) / (8 N)) = 0.12 at 8 x 8 bins stays below the settling epsilon 0.2) and runs
+// 10 s, long enough for the Markov laws to settle on the ideal plant (about 6 s at N = 512).
 inline constexpr BenchmarkPreset kBenchmarkDefault{1024, 20.0, 3};
-inline constexpr BenchmarkPreset kBenchmarkQuick{512, 5.0, 2};
+inline constexpr BenchmarkPreset kBenchmarkQuick{512, 10.0, 2};
 // --n-sweep: the N axis as these multiples of the benchmark's N (no run larger than the default's).
 inline constexpr std::array<double, 3> kBenchmarkNSweep = {0.25, 0.5, 1.0};
 
