@@ -79,9 +79,15 @@ std::string parameterCatalogText() {
   for (const auto& r : registry.plants()) text += "part plant " + r.name + "\n";
   for (const auto& r : registry.estimators()) text += "part estimator " + r.name + "\n";
   for (const auto& r : registry.controllers()) text += "part controller " + r.name + "\n";
-  // What a robot running each law must know (the benchmark's column), from the law's own traits.
-  for (const auto& r : registry.controllers())
-    text += "knowledge controller " + r.name + " " + controllerKnowledgeText(r.traits) + "\n";
+  // What a robot running each law must know (the benchmark's column), from the law's own traits: on a
+  // central estimator, and where it differs on one that makes each robot's own estimate.
+  for (const auto& r : registry.controllers()) {
+    const std::string central = controllerKnowledgeText(r.traits, false), local = controllerKnowledgeText(r.traits, true);
+    text += "knowledge controller " + r.name + " " + central + "\n";
+    if (local != central) text += "knowledge controller-on-local-estimates " + r.name + " " + local + "\n";
+  }
+  for (const auto& r : registry.estimators())
+    if (r.traits.local_estimates) text += "local-estimates estimator " + r.name + "\n";
   for (const auto& r : registry.targetSchedules()) text += "part target-schedule " + r.name + "\n";
   return text;
 }

@@ -56,9 +56,9 @@ const char* knowledgeName(RobotKnowledge knowledge) {
   return "?";
 }
 
-std::string controllerKnowledgeText(const ControllerTraits& traits) {
-  std::string text = knowledgeName(traits.knowledge);
-  if (traits.either_estimate) text += " or its own estimate (with a distributed estimator)";
+std::string controllerKnowledgeText(const ControllerTraits& traits, bool local_estimates) {
+  std::string text =
+      knowledgeName(local_estimates && traits.either_estimate ? RobotKnowledge::OwnEstimate : traits.knowledge);
   if (traits.needs_headings) text += "; steers by headings";
   return text;
 }

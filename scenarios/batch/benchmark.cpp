@@ -749,8 +749,7 @@ int runBenchmark(int argc, char** argv) {
         cell.law = law;
         cell.plant = plant;
         cell.axis_value = value;
-        const auto known = program.catalog.controller_knowledge.find(law.controller);
-        if (known != program.catalog.controller_knowledge.end()) cell.knowledge = known->second;
+        cell.knowledge = program.catalog.knowledgeOf(law.controller, law.estimator.empty() ? facts.estimator : law.estimator);
         cells.push_back(cell);
       }
   const auto variedOf = [&](const BenchmarkCell& cell) {

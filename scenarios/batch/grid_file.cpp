@@ -87,11 +87,12 @@ ScenarioCatalog ScenarioCatalog::parse(const std::string& listing) {
     if (kind == "parameter" && lines >> a) catalog.parameters[a] = a;
     else if (kind == "alias" && lines >> a >> b) catalog.parameters[a] = b;
     else if (kind == "part" && lines >> a >> b) catalog.parts[a].push_back(b);
-    else if (kind == "knowledge" && lines >> a >> b && a == "controller") {
+    else if (kind == "knowledge" && lines >> a >> b && (a == "controller" || a == "controller-on-local-estimates")) {
       std::string text;
       std::getline(lines, text);
-      catalog.controller_knowledge[b] = trim(text);
-    } else throw std::runtime_error("--list-parameters printed an unexpected line starting '" + kind + "'");
+      (a == "controller" ? catalog.controller_knowledge : catalog.controller_knowledge_local)[b] = trim(text);
+    } else if (kind == "local-estimates" && lines >> a >> b && a == "estimator") catalog.local_estimators.insert(b);
+    else throw std::runtime_error("--list-parameters printed an unexpected line starting '" + kind + "'");
   }
   return catalog;
 }
@@ -122,6 +123,14 @@ std::string ScenarioCatalog::suggestPart(const std::string& kind, const std::str
   }
   if (best_name.empty() || best > std::max<std::size_t>(2, name.size() / 3)) return "";
   return "did you mean '" + best_name + "'?";
+}
+
+std::string ScenarioCatalog::knowledgeOf(const std::string& controller, const std::string& estimator) const {
+  if (local_estimators.count(estimator) != 0)
+    if (const auto local = controller_knowledge_local.find(controller); local != controller_knowledge_local.end())
+      return local->second;
+  const auto central = controller_knowledge.find(controller);
+  return central == controller_knowledge.end() ? "" : central->second;
 }
 
 const std::vector<std::string>& ScenarioCatalog::partsOf(const std::string& kind) const {
@@ -177,6 +186,7 @@ ScenarioFacts queryScenarioFacts(const std::string& executable, const std::strin
   facts.area_m2 = number("arena-width") * number("arena-height");
   facts.sigma = number("sigma");
   facts.duration_s = number("duration");
+  facts.estimator = config["estimator"].value<std::string>().value_or("");
   facts.settling_metric = config["settling-metric"].value<std::string>().value_or("");
   facts.settling_epsilon = config["settling-epsilon"].value<double>().value_or(kNaN);
   return facts;

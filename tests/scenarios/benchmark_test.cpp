@@ -339,7 +339,8 @@ TEST_F(BenchmarkDir, ATinyBenchmarkWritesItsReportAndReportsARefusedCell) {
 TEST_F(BenchmarkDir, AnNAxisDrawsSettlingTimeAgainstN) {
   const std::string out = path("out");
   std::string output;
-  ASSERT_EQ(benchmark({"--laws", "feedback-local:consensus", "--plants", "ideal", "--seeds", "1", "--duration", "0.2",
+  ASSERT_EQ(benchmark({"--laws", "feedback-local:consensus,psg-imc:consensus,psg-imc", "--plants", "ideal", "--seeds", "1",
+                       "--duration", "0.2",
                        "--axis", "robots=24,48", "--out", out},
                       &output),
             0)
@@ -347,12 +348,18 @@ TEST_F(BenchmarkDir, AnNAxisDrawsSettlingTimeAgainstN) {
   EXPECT_TRUE(fs::exists(fs::path(out) / "settling_vs_n.png"));
   EXPECT_TRUE(fs::exists(fs::path(out) / "settling_vs_n.svg"));
   const auto report = rows(out + "/report.csv");
-  ASSERT_EQ(report.size(), 3u);
+  ASSERT_EQ(report.size(), 7u);  // 3 laws x 2 N
   const auto& h = report[0];
   EXPECT_EQ(report[1][column(h, "axis")], "robots");
   EXPECT_EQ(report[1][column(h, "axis_value")], "24");
-  EXPECT_EQ(report[2][column(h, "axis_value")], "48");
+  EXPECT_EQ(report[4][column(h, "axis_value")], "48");
   EXPECT_EQ(report[1][column(h, "estimator")], "consensus");
+  // What the robots must know depends on the estimator for a law that reads its own estimate where
+  // there is one: psg-imc's histogram is the supervisor's count on kde, each robot's own on consensus.
   EXPECT_EQ(report[1][column(h, "knowledge")], "own estimate from neighbours");
+  EXPECT_EQ(report[2][column(h, "law")], "psg-imc:consensus");
+  EXPECT_EQ(report[2][column(h, "knowledge")], "own estimate from neighbours");
+  EXPECT_EQ(report[3][column(h, "law")], "psg-imc");
+  EXPECT_EQ(report[3][column(h, "knowledge")], "every position (supervisor)");
   EXPECT_TRUE(fs::exists(fs::path(out) / "runs" / "controller=feedback-local_estimator=consensus_plant=ideal_robots=24_seed=1"));
 }

@@ -10,6 +10,7 @@
 #include <limits>
 #include <map>
 #include <optional>
+#include <set>
 #include <string>
 #include <utility>
 #include <vector>
@@ -44,9 +45,13 @@ struct ScenarioCatalog {
   std::map<std::string, std::string> parameters;  // name or alias -> canonical name
   // "plant" / "estimator" / "controller" / "target-schedule" -> names
   std::map<std::string, std::vector<std::string>> parts;
-  // controller name -> what its robots must know (controllerKnowledgeText); absent for a program
+  // controller name -> what its robots must know (controllerKnowledgeText) on a central estimator,
+  // and where it differs on an estimator that makes each robot's own estimate; absent for a program
   // whose listing has no such lines
-  std::map<std::string, std::string> controller_knowledge;
+  std::map<std::string, std::string> controller_knowledge, controller_knowledge_local;
+  std::set<std::string> local_estimators;  // the estimators that make each robot's own estimate
+  // What a robot running `controller` on `estimator` must know ("" if the program does not say).
+  std::string knowledgeOf(const std::string& controller, const std::string& estimator) const;
   static ScenarioCatalog parse(const std::string& listing);
   bool operator==(const ScenarioCatalog&) const = default;
   // The canonical name of a parameter or alias ('_' and '-' alike); "" if the program has none.
@@ -212,6 +217,7 @@ std::optional<std::string> settingRejection(const std::string& executable, std::
 // its message") where the scenario refuses them.
 struct ScenarioFacts {
   double robots = 0, area_m2 = 0, sigma = 0, duration_s = 0;
+  std::string estimator;        // the scenario's estimator (a law without :ESTIMATOR runs on it)
   std::string settling_metric;  // settling-metric ("" if the program has none)
   double settling_epsilon = std::numeric_limits<double>::quiet_NaN();
 };

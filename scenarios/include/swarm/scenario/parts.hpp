@@ -188,9 +188,9 @@ struct ControllerTraits {
   bool either_estimate = false;
   bool needs_headings = false;  // refused on a plant without headings
 };
-// One line for reports: knowledgeName, and where it applies "or its own estimate (with a distributed
-// estimator)" and "; steers by headings".
-std::string controllerKnowledgeText(const ControllerTraits& traits);
+// One line for reports: what a robot running the law knows on an estimator that makes (or does not
+// make) each robot's own estimate: knowledgeName, and "; steers by headings" where it applies.
+std::string controllerKnowledgeText(const ControllerTraits& traits, bool local_estimates);
 
 class Controller : public PartOutputs {
  public:

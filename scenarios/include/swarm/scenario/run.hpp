@@ -54,7 +54,9 @@ struct ParsedCommandLine {
 
 // What --list-parameters prints: one line per parameter ("parameter NAME"), alias ("alias ALIAS
 // NAME") and part ("part KIND NAME") of this process's registry, and per controller what its robots
-// must know ("knowledge controller NAME TEXT", controllerKnowledgeText).
+// must know ("knowledge controller NAME TEXT", and "knowledge controller-on-local-estimates NAME TEXT"
+// where an estimator that makes each robot's own estimate changes it; controllerKnowledgeText) and the
+// estimators that make them ("local-estimates estimator NAME").
 std::string parameterCatalogText();
 
 // Defaults -> --config file -> flags -> --set (in order). Throws InputError for unknown flags,
