@@ -56,6 +56,13 @@ const char* knowledgeName(RobotKnowledge knowledge) {
   return "?";
 }
 
+std::string controllerKnowledgeText(const ControllerTraits& traits, bool local_estimates) {
+  std::string text =
+      knowledgeName(local_estimates && traits.either_estimate ? RobotKnowledge::OwnEstimate : traits.knowledge);
+  if (traits.needs_headings) text += "; steers by headings";
+  return text;
+}
+
 const char* stageName(Stage stage) {
   switch (stage) {
     case Stage::Kde: return "density estimate";
