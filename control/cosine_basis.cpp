@@ -26,14 +26,16 @@ CosineBasis::CosineBasis(double width_m, double height_m, double bandwidth_m, do
     throw InputError("cosine basis: mode tolerance = " + formatNumber(tolerance) + ": must be in (0, 1)");
   // Keep (k, l) with h^2 pi^2 (k^2/W^2 + l^2/H^2) / 2 <= ln(1/tolerance): an ellipse of modes.
   const double budget = 2.0 * std::log(1.0 / tolerance) / (bandwidth_m * bandwidth_m * std::numbers::pi * std::numbers::pi);
-  const int kx = static_cast<int>(std::floor(width_m * std::sqrt(budget))) + 1;
-  const int ky = static_cast<int>(std::floor(height_m * std::sqrt(budget))) + 1;
-  const double approximate = std::numbers::pi / 4.0 * kx * ky;
-  if (kx > kMaxModesPerAxis || ky > kMaxModesPerAxis || approximate > 2.0 * max_modes)
+  // In double until bounded: a bandwidth far below the arena's size would overflow int.
+  const double modes_x = std::floor(width_m * std::sqrt(budget)) + 1.0;
+  const double modes_y = std::floor(height_m * std::sqrt(budget)) + 1.0;
+  const double approximate = std::numbers::pi / 4.0 * modes_x * modes_y;
+  if (!(modes_x <= kMaxModesPerAxis && modes_y <= kMaxModesPerAxis && approximate <= 2.0 * max_modes))
     throw InputError("cosine basis: bandwidth " + formatNumber(bandwidth_m) + " m on a " + formatNumber(width_m) + " x " +
                      formatNumber(height_m) + " m arena needs about " + formatNumber(std::round(approximate)) +
                      " modes, more than the " + std::to_string(max_modes) +
                      " allowed: raise the bandwidth or the mode tolerance");
+  const int kx = static_cast<int>(modes_x), ky = static_cast<int>(modes_y);
   for (int l = 0; l < ky; ++l)
     for (int k = 0; k < kx; ++k) {
       const double q = (k * k) / (width_m * width_m) + (l * l) / (height_m * height_m);

@@ -1,5 +1,6 @@
 #include <swarm/control/sliced_wasserstein.hpp>
 
+#include <swarm/common/derived_size.hpp>
 #include <swarm/common/parallel.hpp>
 
 #include <algorithm>
@@ -152,7 +153,34 @@ void projectSubcells(const int* counts, int nx, int row0, int row1, double ax, d
   }
 }
 
+double sliceAngle(int k, int directions) { return (k + 0.5) * std::numbers::pi / directions; }
+
+// Bins of direction k: the projection of the arena [lo, hi] in bins of width bin_m (in double: an
+// arena far longer than its cells are wide would overflow int).
+double directionBins(const Grid& grid, double c, double s, double bin_m) {
+  const double lo = std::min(0.0, grid.width_m * c), hi = std::max(0.0, grid.width_m * c) + grid.height_m * s;
+  return std::max(1.0, std::ceil((hi - lo) / bin_m - 1e-9));
+}
+
 }  // namespace
+
+void SlicedWasserstein::checkSizes(const Grid& grid, int max_points, const SlicedWassersteinOptions& options,
+                                   const std::string& cause) {
+  const double bin_m = std::min(grid.dx(), grid.dy()) / options.bins_per_cell;
+  double bins = 0.0;
+  for (int k = 0; k < options.directions; ++k) {
+    const double angle = sliceAngle(k, options.directions);
+    bins += directionBins(grid, std::cos(angle), std::sin(angle), bin_m);
+  }
+  const double chunks = chunkCount(std::max(1, max_points), kPointsPerChunk, kMaxChunks);
+  const std::string what = "the sliced Wasserstein distance's " + std::to_string(options.directions) +
+                           " projections (bins of " + formatNumber(bin_m) + " m)";
+  requireDerivedSize(chunks * bins, kMaxDerivedElements, what + " for " + std::to_string(max_points) + " points", cause);
+  const double sub_rows = static_cast<double>(grid.ny) * options.bins_per_cell;
+  const double projection_chunks = chunkCount(static_cast<long long>(sub_rows), kSubcellRowsPerChunk, kProjectionMaxChunks);
+  requireDerivedSize(projection_chunks * (kFinePerBin * bins + options.directions), kMaxDerivedElements,
+                     what + " at a quarter bin", cause);
+}
 
 SlicedWasserstein::SlicedWasserstein(const Grid& grid, int max_points, SlicedWassersteinOptions options)
     : grid_(grid), options_(options), max_points_(max_points) {
@@ -163,6 +191,9 @@ SlicedWasserstein::SlicedWasserstein(const Grid& grid, int max_points, SlicedWas
                         ", need 1..64");
   if (max_points < 1) throw ContractError("SlicedWasserstein: max_points must be >= 1");
   validateGrid(grid);
+  checkSizes(grid, max_points, options, "a grid of " + std::to_string(grid.nx) + " x " + std::to_string(grid.ny) +
+                                            " cells over " + formatNumber(grid.width_m) + " m x " +
+                                            formatNumber(grid.height_m) + " m");
   bin_m_ = std::min(grid.dx(), grid.dy()) / options.bins_per_cell;
   const int k_count = options.directions;
   cos_.resize(static_cast<std::size_t>(k_count));
@@ -174,12 +205,11 @@ SlicedWasserstein::SlicedWasserstein(const Grid& grid, int max_points, SlicedWas
   for (int k = 0; k < k_count; ++k) {
     const double angle = directionAngle(k);
     const double c = std::cos(angle), s = std::sin(angle);  // s > 0: y projects onto [0, H s]
-    const double lo = std::min(0.0, grid.width_m * c), hi = std::max(0.0, grid.width_m * c) + grid.height_m * s;
     const auto kk = static_cast<std::size_t>(k);
     cos_[kk] = c;
     sin_[kk] = s;
-    origin_m_[kk] = lo;
-    bins_[kk] = std::max(1, static_cast<int>(std::ceil((hi - lo) / bin_m_ - 1e-9)));
+    origin_m_[kk] = std::min(0.0, grid.width_m * c);
+    bins_[kk] = static_cast<int>(directionBins(grid, c, s, bin_m_));
     offset_[kk] = total_bins_;
     total_bins_ += bins_[kk];
   }
@@ -243,9 +273,7 @@ void SlicedWasserstein::buildCells() {
   prefix_.assign(static_cast<std::size_t>(total_fine_ + k_count), 0);
 }
 
-double SlicedWasserstein::directionAngle(int k) const {
-  return (k + 0.5) * std::numbers::pi / options_.directions;
-}
+double SlicedWasserstein::directionAngle(int k) const { return sliceAngle(k, options_.directions); }
 
 // Blocks of points: the bins of a block direction by direction (a loop over contiguous coordinates
 // that vectorises), then counted point by point (16 different counters between two increments of one

@@ -157,6 +157,7 @@ DiffDriveWorld::DiffDriveWorld(const WorldDescription& description, const WheelM
                                const PointArray& initial_positions_m, const ScalarArray& initial_headings_rad,
                                std::uint64_t noise_seed) {
   checkRobotPositions(description, initial_positions_m);  // validates the description too
+  checkBox2dRange(description);
   validateWheelModel(wheels, description);
   const int n = static_cast<int>(description.robots.size());
   if (initial_headings_rad.size() != n)

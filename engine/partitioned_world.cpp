@@ -480,6 +480,7 @@ void PartitionedWorld::Impl::updateContacts() {
 PartitionedWorld::PartitionedWorld(const WorldDescription& description, const PointArray& initial_positions_m,
                                    std::uint64_t noise_seed, PartitionOptions options) {
   checkRobotPositions(description, initial_positions_m);  // validates the description too
+  checkBox2dRange(description);
   const int max_regions = maxRegions(description, options);
   if (options.regions < 1 || options.regions > max_regions)
     throw InputError("physics-regions = " + std::to_string(options.regions) + ": allowed 1 to " +

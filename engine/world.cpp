@@ -76,6 +76,7 @@ void World::Impl::updateContacts() {
 World::World(const WorldDescription& description, const PointArray& initial_positions_m,
              std::uint64_t noise_seed) {
   checkRobotPositions(description, initial_positions_m);  // validates the description too
+  checkBox2dRange(description);
   impl_ = std::make_unique<Impl>(description, noise_seed);
   impl_->world.SetAllowSleeping(false);
   impl_->statics = detail::buildStatics(impl_->world, description, impl_->frame);
@@ -165,13 +166,57 @@ double World::maxSafeSpeed(double substep_s) const {
   return b2_maxTranslation / (impl_->scale * substep_s);
 }
 
+void checkBox2dRange(const Arena& arena, const Box2dBodyRange& bodies, double substep_s) {
+  const double r = bodies.median_radius_m;
+  const double side_m = std::max(arena.width_m, arena.height_m);
+  const std::string why = "Box2D computes in float, scaled so that the median robot radius (" + formatNumber(r) +
+                          " m) is 0.5 units";
+  if (!(side_m <= kMaxBox2dArenaOverRadius * r))
+    throw InputError("the arena's larger side (" + formatNumber(side_m) + " m) is " + formatWith("%.3g", side_m / r) +
+                     " robot radii; Box2D plants allow at most " + formatWith("%.6g", kMaxBox2dArenaOverRadius) + " (" + why +
+                     ", and float positions resolve its 0.005-unit contact slop only within " +
+                     formatWith("%.6g", kMaxBox2dArenaOverRadius / 4.0) + " units of the centre): use robots of radius >= " +
+                     formatWith("%.3g", side_m / kMaxBox2dArenaOverRadius) + " m, a smaller arena, or the ideal plant");
+  if (!(bodies.max_radius_m <= kMaxBox2dRadiusRatio * r) || !(bodies.min_radius_m * kMaxBox2dRadiusRatio >= r))
+    throw InputError("robot radii from " + formatNumber(bodies.min_radius_m) + " m to " + formatNumber(bodies.max_radius_m) +
+                     " m around a median of " + formatNumber(r) + " m: Box2D plants allow radii within a factor " +
+                     formatNumber(kMaxBox2dRadiusRatio) + " of the median (" + why +
+                     "; a smaller disc would sink below its 0.005-unit contact slop, a larger one leave its tuned range)");
+  for (const double mass : {bodies.min_mass_kg, bodies.max_mass_kg})
+    if (!(mass >= kMinBox2dMass_kg && mass <= kMaxBox2dMass_kg))
+      throw InputError("robot mass " + formatNumber(mass) + " kg: Box2D plants allow [" + formatWith("%g", kMinBox2dMass_kg) +
+                       ", " + formatWith("%g", kMaxBox2dMass_kg) + "] kg (Box2D holds masses, inverse masses and impulses in "
+                       "float: a smaller mass underflows and Box2D takes it for 1 kg, a larger one overflows)");
+  if (substep_s != 0.0 && !(substep_s >= kMinBox2dStep_s))
+    throw InputError("physics substep dt / substeps = " + formatNumber(substep_s) + " s: Box2D plants allow >= " +
+                     formatNumber(kMinBox2dStep_s) + " s (Box2D's step time is a float, and the actuator noise's "
+                     "force grows as 1 / sqrt(substep))");
+}
+
+void checkBox2dRange(const WorldDescription& description, double substep_s) {
+  Box2dBodyRange bodies;
+  if (description.robots.empty()) throw ContractError("checkBox2dRange: no robots");
+  bodies.median_radius_m = 0.5 / detail::internalScale(description);
+  bodies.min_radius_m = bodies.max_radius_m = description.robots.front().radius_m;
+  bodies.min_mass_kg = bodies.max_mass_kg = description.robots.front().mass_kg;
+  for (const RobotBody& robot : description.robots) {
+    bodies.min_radius_m = std::min(bodies.min_radius_m, robot.radius_m);
+    bodies.max_radius_m = std::max(bodies.max_radius_m, robot.radius_m);
+    bodies.min_mass_kg = std::min(bodies.min_mass_kg, robot.mass_kg);
+    bodies.max_mass_kg = std::max(bodies.max_mass_kg, robot.mass_kg);
+  }
+  checkBox2dRange(description.arena, bodies, substep_s);
+}
+
 double noiseSpeedBound(const ActuatorNoise& noise) {
   return World::kNoiseSpeedBoundOverSpread * std::sqrt(noise.sigma_m2_per_s * noise.tracker_gain_per_s);
 }
 
 int box2dStepsForNoise(const ActuatorNoise& noise, double box2d_units_per_m, double substep_s) {
   const double travel = noiseSpeedBound(noise) * substep_s * box2d_units_per_m;  // Box2D units per substep
-  return std::max(1, static_cast<int>(std::ceil(travel / (World::kNoiseShareOfMaxTranslation * b2_maxTranslation))));
+  // In double until bounded: a huge sigma would overflow int (the plants refuse above 1000 steps).
+  const double steps = std::ceil(travel / (World::kNoiseShareOfMaxTranslation * b2_maxTranslation));
+  return steps >= 1e9 || std::isnan(steps) ? 1000000000 : std::max(1, static_cast<int>(steps));
 }
 
 int box2dStepsForNoise(const WorldDescription& description, double substep_s) {

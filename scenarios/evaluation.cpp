@@ -1,6 +1,8 @@
 #include <swarm/scenario/evaluation.hpp>
 
+#include <swarm/common/format.hpp>
 #include <swarm/scenario/outputs.hpp>
+#include <swarm/scenario/parts/density_kernel.hpp>
 #include <swarm/scenario/registry.hpp>
 #include <swarm/scenario/simulation.hpp>
 
@@ -206,6 +208,27 @@ void registerEvaluationSection(PartRegistry& registry) {
       .number("region-mass", "",
               "the target region of region_robot_fraction: p*'s highest-density level set holding this much of its mass",
               &EvaluationParams::region_mass_fraction, Range{0, 1, true, false, false});
+  // What these metrics derive from the model is checked with it: the reference kernel's bandwidth
+  // and the sliced distance's projections.
+  section.validate = [](const SectionCheck& check) {
+    const EvaluationParams& params = check.params<EvaluationParams>();
+    if (!params.enabled) return;
+    const ModelSpec& m = check.model;
+    const std::string off = "; or evaluation-metrics = false";
+    try {
+      checkBandwidth(referenceBandwidth_m(params, m.arena),
+                     params.reference_bandwidth_m > 0.0 ? "reference-bandwidth"
+                                                        : "reference-bandwidth (0: 0.045 m x sqrt(arena area / 1 m^2))",
+                     m, nullptr);
+      control::SlicedWasserstein::checkSizes(
+          m.grid, m.robots, control::SlicedWassersteinOptions{params.sliced_directions, 4},
+          "arena-width = " + formatNumber(m.arena.width_m) + " m, arena-height = " + formatNumber(m.arena.height_m) +
+              " m, grid = " + std::to_string(m.grid.nx) + "x" + std::to_string(m.grid.ny) + ", sliced-directions = " +
+              std::to_string(params.sliced_directions) + ": cells of very unequal sides; use a grid with cells closer to square");
+    } catch (const InputError& error) {
+      throw InputError(error.what() + off);
+    }
+  };
   registry.add(std::move(section));
 }
 

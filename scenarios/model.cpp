@@ -21,12 +21,16 @@ std::string formatGib(double bytes) { return formatWith("%.1f", bytes / (1024.0 
 
 }  // namespace
 
-void checkRobotMemory(const std::string& plant_name, int robots) {
-  const double needed_bytes = PartRegistry::instance().plant(plant_name).bytes_per_robot * robots;
+void checkMemory(const std::string& what, double needed_bytes) {
   const double budget_bytes = 0.8 * physicalMemoryBytes();
-  if (needed_bytes > budget_bytes)
-    throw InputError("robots = " + std::to_string(robots) + " would need about " + formatGib(needed_bytes) +
-                     " GiB, more than 80% of this machine's " + formatGib(physicalMemoryBytes()) + " GiB");
+  if (!(needed_bytes <= budget_bytes))
+    throw InputError(what + " would need about " + formatGib(needed_bytes) + " GiB, more than 80% of this machine's " +
+                     formatGib(physicalMemoryBytes()) + " GiB");
+}
+
+void checkRobotMemory(const std::string& plant_name, int robots) {
+  checkMemory("robots = " + std::to_string(robots),
+              PartRegistry::instance().plant(plant_name).bytes_per_robot * static_cast<double>(robots));
 }
 
 namespace {
@@ -45,6 +49,10 @@ void warnAboutUnusedPart(const ScenarioConfig& config, const Registration& part,
                          flag + " " + part.name + " to use it");
 }
 
+// An arena side from 1 um to a million km: densities (robots / area), their squares and sums over
+// the grid stay far inside double range.
+constexpr Range kArenaSideRange{1e-6, 1e9, false, false, false};
+
 }  // namespace
 
 bool isRobotTypeB(int index, double fraction_b) {
@@ -61,6 +69,14 @@ control::TargetOptions ModelSpec::targetOptions(std::vector<std::string>* warnin
   options.floor_fraction = target_floor_fraction;
   options.warnings = warnings;
   return options;
+}
+
+std::string offControlPeriod(const std::string& name, double time_s, double dt_s) {
+  const double periods = time_s / dt_s;
+  if (std::abs(periods - std::round(periods)) <= 1e-9 * std::max(1.0, periods)) return "";
+  return name + " = " + formatDouble(time_s) + " s is not a multiple of dt = " + formatDouble(dt_s) +
+         " s: it takes effect at the first control period at or after it (t = " + formatNumber(std::ceil(periods) * dt_s) +
+         " s)";
 }
 
 std::int64_t ModelSpec::controlPeriods() const { return static_cast<std::int64_t>(std::llround(duration_s / dt_s)); }
@@ -89,8 +105,8 @@ void registerModelSections(PartRegistry& registry) {
   SectionRegistration arena;
   arena.heading = "arena";
   arena.params<ArenaParams>()
-      .number("arena-width", "m", "arena extent in x", &ArenaParams::width_m, Range::positive())
-      .number("arena-height", "m", "arena extent in y", &ArenaParams::height_m, Range::positive());
+      .number("arena-width", "m", "arena extent in x", &ArenaParams::width_m, kArenaSideRange)
+      .number("arena-height", "m", "arena extent in y", &ArenaParams::height_m, kArenaSideRange);
   registry.add(std::move(arena));
 
   SectionRegistration time;
@@ -193,6 +209,14 @@ ModelSpec resolveModelSpec(const ScenarioConfig& config) {
   if (time.dt_s > time.duration_s)
     throw InputError("dt = " + formatDouble(time.dt_s) + " s is longer than duration = " + formatDouble(time.duration_s) +
                      " s");
+  // The run is a whole number of periods: a duration between two would quietly become one of them.
+  if (const double periods = time.duration_s / time.dt_s;
+      periods <= kMaxControlPeriods && std::abs(periods - std::round(periods)) > 1e-9 * std::max(1.0, periods))
+    throw InputError("duration = " + formatDouble(time.duration_s) + " s is not a whole number of control periods (dt = " +
+                     formatDouble(time.dt_s) + " s): the run would simulate " +
+                     formatNumber(static_cast<double>(std::llround(periods)) * time.dt_s) + " s; use duration = " +
+                     formatNumber(std::floor(periods) * time.dt_s) + " or " + formatNumber(std::ceil(periods) * time.dt_s) +
+                     " s (or another dt)");
   if (!(time.duration_s / time.dt_s <= kMaxControlPeriods))
     throw InputError("duration = " + formatDouble(time.duration_s) + " s with dt = " + formatDouble(time.dt_s) + " s is " +
                      formatNumber(time.duration_s / time.dt_s) + " control periods, more than the " +
@@ -212,11 +236,14 @@ ModelSpec resolveModelSpec(const ScenarioConfig& config) {
 std::vector<std::string> validateConfig(const ScenarioConfig& config) {
   std::vector<std::string> warnings;
   const ModelSpec spec = resolveModelSpec(config);
+  // Robots are counted in whole numbers: a fraction that rounds to none or to all is named.
+  if (spec.fraction_b > 0.0 && (spec.robots_b == 0 || (spec.fraction_b < 1.0 && spec.robots_b == spec.robots)))
+    warnings.push_back("fraction-b = " + formatDouble(spec.fraction_b) + " of " + std::to_string(spec.robots) +
+                       " robots rounds to " + std::to_string(spec.robots_b) + " robots of the second type (round(N x "
+                       "fraction)): the swarm has one type only");
   const PartRegistry& registry = PartRegistry::instance();
-  for (const SectionRegistration& section : registry.sections())
-    if (section.validate && section.type)
-      section.validate(SectionCheck(SectionReader(config.sections, {*section.type}, section.heading), spec, warnings));
-  // The chosen parts' own relations.
+  // The chosen parts' own relations first (a bad bandwidth is named as the estimator's before the
+  // evaluation's reference kernel meets the same grid), then the sections'.
   const auto check = [&](const auto& registration, const char* kind) {
     if (registration.validate)
       registration.validate(SectionCheck(SectionReader(config.sections, registration.readable(),
@@ -228,6 +255,9 @@ std::vector<std::string> validateConfig(const ScenarioConfig& config) {
   check(registry.controller(spec.parts.controller), "controller");
   check(registry.targetSchedule(spec.parts.target_schedule), "target schedule");
   for (const auto& behaviour : registry.behaviours()) check(behaviour, "behaviour");
+  for (const SectionRegistration& section : registry.sections())
+    if (section.validate && section.type)
+      section.validate(SectionCheck(SectionReader(config.sections, {*section.type}, section.heading), spec, warnings));
   for (const auto& p : registry.plants()) warnAboutUnusedPart(config, p, "plant", spec.parts.plant, "plant", warnings);
   for (const auto& e : registry.estimators())
     warnAboutUnusedPart(config, e, "estimator", spec.parts.estimator, "estimator", warnings);

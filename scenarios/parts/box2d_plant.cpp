@@ -15,6 +15,7 @@
 #include <swarm/scenario/registry.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <memory>
 #include <numeric>
 #include <type_traits>
@@ -36,6 +37,46 @@ constexpr int kAutoRegions = 0;
 
 constexpr int kMaxBox2dStepsPerSubstep = 1000;
 
+// The Box2D steps a substep needs so that the noise's velocity spread, not only the command, stays
+// inside Box2D's per-step clamp; InputError beyond kMaxBox2dStepsPerSubstep, or above 1 for strips
+// (regions >= 2). From the model's scalars: validation refuses it before anything is built.
+int checkNoiseSteps(const ModelSpec& m, const Box2dPlantParams& p, int regions) {
+  const engine::ActuatorNoise noise{m.sigma_m2_per_s, p.kp_per_s};
+  const int parts = engine::box2dStepsForNoise(noise, 0.5 / box2dBodyRange(m).median_radius_m, m.substep_s());
+  const auto why = [&] {
+    return "sigma = " + formatDouble(m.sigma_m2_per_s) + " m^2/s with kp = " + formatDouble(p.kp_per_s) +
+           " 1/s moves robots of radius " + formatNumber(m.type_a.radius_m) + " m up to " +
+           formatWith("%.3g", engine::noiseSpeedBound(noise)) + " m/s: ";
+  };
+  if (parts > kMaxBox2dStepsPerSubstep)
+    throw InputError(why() + "Box2D would need " + std::to_string(parts) + " steps per substep (at most " +
+                     std::to_string(kMaxBox2dStepsPerSubstep) + "); use larger robots, less noise or the ideal plant");
+  if (regions >= 2 && parts > 1)
+    throw InputError(why() + "each substep needs " + std::to_string(parts) +
+                     " Box2D steps, which physics-regions >= 2 does not do (its strips take one step a substep); "
+                     "use physics-regions = 1, larger robots or less noise");
+  return parts;
+}
+
+// Box2D's contacts are soft: it pushes overlapping discs apart over several steps, while each
+// substep's noise kick of about sqrt(2 sigma h) drives them together again. Measured in the paper's
+// setup (docs/engine.md), the deepest overlap of a run is about (kick / r)^2 = 2 sigma h / r^2 of the
+// radius: 0.2-0.36 r at 4 substeps, 0.05 r at 16. Above kMaxExpectedOverlap of r that is worth a warning.
+constexpr double kMaxExpectedOverlap = 0.1;
+
+void warnAboutSoftContacts(const ModelSpec& m, std::vector<std::string>& warnings) {
+  const double r = std::min(m.type_a.radius_m, m.robots_b > 0 ? m.type_b.radius_m : m.type_a.radius_m);
+  const double overlap = 2.0 * m.sigma_m2_per_s * m.substep_s() / (r * r);
+  if (!(overlap > kMaxExpectedOverlap)) return;
+  const double substeps = std::ceil(2.0 * m.sigma_m2_per_s * m.dt_s / (kMaxExpectedOverlap * r * r));
+  warnings.push_back("robots will overlap by up to about " + formatWith("%.2g", overlap) + " of their radius (" +
+                     formatNumber(r) + " m): each substep's noise kick sqrt(2 sigma h) = " +
+                     formatWith("%.3g", std::sqrt(2.0 * m.sigma_m2_per_s * m.substep_s())) +
+                     " m is large against Box2D's soft contacts (expected deepest overlap ~ 2 sigma h / r^2 of r, "
+                     "docs/engine.md); substeps = " + formatNumber(substeps) + " brings it to " +
+                     formatWith("%.2g", kMaxExpectedOverlap) + " r");
+}
+
 std::string jsonArray(const std::vector<double>& values) {
   std::string text = "[";
   for (std::size_t i = 0; i < values.size(); ++i) text += (i == 0 ? "" : ", ") + jsonNumber(values[i]);
@@ -50,22 +91,10 @@ class Box2dPlant final : public Plant {
     const Box2dPlantParams& p = context.params<Box2dPlantParams>();
     gains_ = control::PdGains{p.kp_per_s, p.kd};
     const SimulationModel& m = context.model;
-    // The noise's velocity spread, not only the command, must stay inside Box2D's per-step clamp.
-    const int parts = world_->box2dStepsPerSubstep(m.substep_s());
-    const auto noise = [&] {
-      return "sigma = " + formatDouble(m.sigma_m2_per_s) + " m^2/s with kp = " + formatDouble(p.kp_per_s) +
-             " 1/s moves robots of radius " + formatNumber(m.world.robots.front().radius_m) + " m up to " +
-             formatWith("%.3g", world_->noiseSpeedBound()) + " m/s: ";
-    };
-    if (parts > kMaxBox2dStepsPerSubstep)
-      throw InputError(noise() + "Box2D would need " + std::to_string(parts) + " steps per substep (at most " +
-                       std::to_string(kMaxBox2dStepsPerSubstep) + "); use larger robots, less noise or the ideal plant");
-    if constexpr (std::is_same_v<WorldT, engine::PartitionedWorld>) {
-      if (parts > 1)
-        throw InputError(noise() + "each substep needs " + std::to_string(parts) +
-                         " Box2D steps, which physics-regions >= 2 does not do (its strips take one step a substep); "
-                         "use physics-regions = 1, larger robots or less noise");
-    }
+    const int parts = checkNoiseSteps(m, p, std::is_same_v<WorldT, engine::PartitionedWorld> ? 2 : 1);
+    if (parts != world_->box2dStepsPerSubstep(m.substep_s()))
+      throw ContractError("Box2dPlant: " + std::to_string(parts) + " noise steps from the model, " +
+                          std::to_string(world_->box2dStepsPerSubstep(m.substep_s())) + " from the world");
     if (parts > 1)
       context.warnings.push_back("the actuator noise (sigma = " + formatDouble(m.sigma_m2_per_s) + " m^2/s, kp = " +
                                  formatDouble(p.kp_per_s) + " 1/s) moves these small robots up to " +
@@ -229,7 +258,10 @@ void registerBox2dPlant(PartRegistry& registry) {
                                                                      {"kinematic", engine::GhostMode::Kinematic}});
   r.validate = [](const SectionCheck& check) {
     const P& p = check.params<P>();
+    checkBox2dModel(check.model);
     control::validateGains(control::PdGains{p.kp_per_s, p.kd}, check.model.substep_s());
+    checkNoiseSteps(check.model, p, p.physics_regions == kAutoRegions ? 1 : p.physics_regions);
+    warnAboutSoftContacts(check.model, check.warnings);
   };
   r.build = buildBox2dPlant;
   registry.add(std::move(r));

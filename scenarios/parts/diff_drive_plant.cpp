@@ -194,6 +194,7 @@ void registerDiffDrivePlant(PartRegistry& registry) {
     try {
       const P& p = check.params<P>();
       const ModelSpec& m = check.model;
+      checkBox2dModel(m);
       control::validateTracking(trackingOf(p));
       engine::WorldDescription bodies;
       bodies.robots.push_back(engine::RobotBody{m.type_a.radius_m, m.type_a.mass_kg, m.friction, m.restitution});

@@ -243,8 +243,16 @@ void validateComm(const SectionCheck& check) {
   if (p.radius_m > diagonal)
     throw InputError("comm-radius = " + formatNumber(p.radius_m) + " m: must be at most the arena diagonal (" +
                      formatNumber(diagonal) + " m); allowed: > 0 and <= " + formatNumber(diagonal));
-  // The basis is checked now, so --print-config and a sweep's pre-check refuse a bandwidth it cannot hold.
-  control::CosineBasis(arena.width_m, arena.height_m, check.params<DensityKernelParams>().bandwidth_m, p.mode_tolerance);
+  // The kernel and the basis are checked now, so --print-config and a sweep's pre-check refuse a
+  // bandwidth they cannot hold, and robots' own estimates that would not fit in memory.
+  const double h = check.params<DensityKernelParams>().bandwidth_m;
+  checkBandwidth(h, "bandwidth", check.model, &check.warnings);
+  const control::CosineBasis basis(arena.width_m, arena.height_m, h, p.mode_tolerance);
+  const double columns = std::ceil(basis.size() / static_cast<double>(control::kConsensusColumnBlock)) *
+                         control::kConsensusColumnBlock;
+  checkMemory("each robot's own estimate (" + std::to_string(check.model.robots) + " robots x " +
+                  formatNumber(columns) + " cosine modes, consensus-modes = " + formatNumber(p.mode_tolerance) + ")",
+              2.0 * 8.0 * columns * check.model.robots);
 }
 
 }  // namespace

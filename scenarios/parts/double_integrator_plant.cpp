@@ -6,9 +6,11 @@
 // moves a free robot by h dv sum_j (1 - (k + c) h)^j = dv / (k + c) in total, so the long-run
 // displacement variance is 2 sigma h per substep and axis: MSD = 4 sigma t, as the paper's robots.
 #include <swarm/common/clamp_length.hpp>
+#include <swarm/common/format.hpp>
 #include <swarm/common/rng.hpp>
 #include <swarm/scenario/registry.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 
@@ -22,13 +24,26 @@ struct DoubleIntegratorParams {
   double max_accel_m_per_s2 = 2.0;    // |u| limit, inf allowed
 };
 
-// Folds a coordinate into [0, length] as a mirror, flipping the velocity at each bounce.
+// Folds a coordinate into [0, length] as a mirror, flipping the velocity once per bounce. One
+// bounce off either wall as always; farther out (a noise kick larger than the arena) in one step, by
+// the parity of the bounces: a bounce at a time took x / (2 length) steps, which a huge noise made a hang.
 void reflect(double& x, double& v, double length) {
-  if (!std::isfinite(x)) return;  // left for the loop's guard to report
-  while (x < 0.0 || x > length) {
-    x = x < 0.0 ? -x : 2.0 * length - x;
+  if (!std::isfinite(x) || (x >= 0.0 && x <= length)) return;  // non-finite: left for the loop's guard
+  if (x < 0.0 && x >= -length) {
+    x = -x;
     v = -v;
+    return;
   }
+  const double period = 2.0 * length;
+  if (x > length && x <= period) {
+    x = period - x;
+    v = -v;
+    return;
+  }
+  const double y = std::clamp(x - std::floor(x / period) * period, 0.0, period);  // x's place in its period
+  const bool odd = y > length;  // an odd number of bounces
+  x = odd ? period - y : y;
+  if (odd) v = -v;
 }
 
 void validateDoubleIntegrator(const DoubleIntegratorParams& p, double substep_s) {
@@ -37,6 +52,29 @@ void validateDoubleIntegrator(const DoubleIntegratorParams& p, double substep_s)
     throw InputError("plant double-integrator: (di-gain + di-damping) * substep = (" + formatDouble(p.gain_per_s) +
                      " + " + formatDouble(p.damping_per_s) + ") 1/s * " + formatDouble(substep_s) + " s = " +
                      formatDouble(pole) + ": must be < 1 (the tracker would overshoot; lower the gains or raise substeps)");
+}
+
+// The noise calibration assumes an unclipped tracker. At rest, u = -k V with V an Ornstein-Uhlenbeck
+// velocity of variance 2 (k + c) sigma / (2 - (k + c) h) per axis, so |u| is Rayleigh and exceeds
+// di-max-accel for a fraction exp(-a^2 / (2 s^2)) of the substeps; clipping weakens the pull back,
+// and free robots diffuse faster than sigma (docs/engine.md: 1.04-1.05 x at the defaults). Above
+// kMaxClippedFraction that is worth a warning, with the limit that brings it under.
+constexpr double kMaxClippedFraction = 1e-3;
+
+void warnAboutClippedNoise(const DoubleIntegratorParams& p, double sigma_m2_per_s, double substep_s,
+                           std::vector<std::string>& warnings) {
+  const double rate = p.gain_per_s + p.damping_per_s;
+  const double spread = p.gain_per_s * std::sqrt(2.0 * rate * sigma_m2_per_s / (2.0 - rate * substep_s));  // per axis
+  if (!(spread > 0.0) || std::isinf(p.max_accel_m_per_s2)) return;
+  const double clipped = std::exp(-0.5 * p.max_accel_m_per_s2 * p.max_accel_m_per_s2 / (spread * spread));
+  if (clipped <= kMaxClippedFraction) return;
+  warnings.push_back("plant double-integrator: di-max-accel = " + formatDouble(p.max_accel_m_per_s2) +
+                     " m/s^2 clips the tracker's answer to the noise (its spread is " + formatWith("%.3g", spread) +
+                     " m/s^2 per axis at sigma = " + formatDouble(sigma_m2_per_s) + " m^2/s) in " +
+                     formatWith("%.2g", 100.0 * clipped) + "% of the substeps of a robot at rest: free robots diffuse "
+                     "faster than sigma (1.04-1.05 x at the defaults, docs/engine.md); di-max-accel >= " +
+                     formatWith("%.3g", spread * std::sqrt(-2.0 * std::log(kMaxClippedFraction))) +
+                     " m/s^2 keeps the clipping under 0.1%, or lower sigma or di-gain");
 }
 
 class DoubleIntegratorPlant final : public Plant {
@@ -120,7 +158,10 @@ void registerDoubleIntegratorPlant(PartRegistry& registry) {
       .number("di-damping", "1/s", "velocity damping c (drag per unit mass)", &P::damping_per_s, Range::nonNegative())
       .number("di-gain", "1/s", "velocity tracker gain k", &P::gain_per_s, Range::positive())
       .number("di-max-accel", "m/s^2", "tracker acceleration limit |u|", &P::max_accel_m_per_s2, Range::positive(true));
-  r.validate = [](const SectionCheck& check) { validateDoubleIntegrator(check.params<P>(), check.model.substep_s()); };
+  r.validate = [](const SectionCheck& check) {
+    validateDoubleIntegrator(check.params<P>(), check.model.substep_s());
+    warnAboutClippedNoise(check.params<P>(), check.model.sigma_m2_per_s, check.model.substep_s(), check.warnings);
+  };
   r.build = [](const PlantBuildContext& context) { return std::make_unique<DoubleIntegratorPlant>(context); };
   registry.add(std::move(r));
 }

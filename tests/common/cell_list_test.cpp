@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <limits>
 #include <set>
 #include <utility>
 #include <vector>
@@ -83,6 +84,25 @@ TEST(CellList, PairPassVisitsEveryClosePairOnceOverAnySplitOfTheCells) {
       EXPECT_EQ(unique, want) << "radius " << radius << ", " << pieces << " pieces";
     }
   });
+}
+
+// Issue 25: in a strip far longer than wide the cells had the shorter side's size, so a 1e8 m x 1 m
+// arena asked for 1e10 cells (an int overflow). The count is bounded by 12 N + 1, whatever the shape,
+// and the queries still find what brute force finds.
+TEST(CellList, CellCountIsBoundedInAStripFarLongerThanWide) {
+  for (const double width : {1.0, 1e3, 1e8, 1e300}) {
+    const CellList cells(width, 1.0, 0.01, 10);
+    EXPECT_LE(cells.cellCount(), 12 * 10 + 1) << width;
+    EXPECT_GE(cells.cellCount(), 1) << width;
+  }
+  PointArray x(3, 2);
+  x << 0.0, 0.5, 5e7, 0.5, 5e7 + 1e-3, 0.5;
+  CellList cells(1e8, 1.0, 0.01, 3);
+  cells.build(x);
+  std::vector<int> near;
+  cells.forEachWithin(5e7, 0.5, 0.01, 1, [&](int j, double, double, double) { near.push_back(j); });
+  EXPECT_EQ(near, std::vector<int>{2});
+  EXPECT_THROW(CellList(std::numeric_limits<double>::infinity(), 1.0, 0.1, 3), ContractError);
 }
 
 }  // namespace

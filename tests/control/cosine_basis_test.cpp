@@ -129,6 +129,8 @@ TEST(CosineBasis, RejectsBadInputNamingIt) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("raise the bandwidth"), std::string::npos) << e.what();
   }
+  // Issue 25: a bandwidth far below the arena's size counted its modes in int first (overflow).
+  EXPECT_THROW(CosineBasis(1e9, 1e9, 1e-9, 1e-2), InputError);
 }
 
 }  // namespace

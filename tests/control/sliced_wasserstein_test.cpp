@@ -376,5 +376,26 @@ TEST(TargetRegion, AgreesWithABruteForceThreshold) {
   EXPECT_DOUBLE_EQ(region.pointFraction(x), inside / 5000.0);
 }
 
+// Issue 25: the projections of an arena far longer than its cells are wide need bins beyond any
+// array (a 1e8 m x 1 m arena overflowed int and crashed in setTarget): refused by checkSizes, which
+// the constructor and the configuration's validation share, naming the cause and the limit.
+TEST(SlicedWasserstein, ProjectionsTooLargeForAnyArrayAreRefusedNotBuilt) {
+  for (const double width : {1e4, 1e6, 1e8}) {
+    const Grid grid{64, 64, width, 1.0};
+    try {
+      SlicedWasserstein sliced(grid, 10);
+      FAIL() << width << " m: built";
+    } catch (const InputError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("sliced Wasserstein"), std::string::npos) << what;
+      EXPECT_NE(what.find("2.68e+08 allowed"), std::string::npos) << what;
+      EXPECT_NE(what.find("64 x 64 cells over"), std::string::npos) << what;
+    }
+  }
+  // The bound is not vacuous: the paper's grid at the most directions is far inside it.
+  EXPECT_NO_THROW(SlicedWasserstein::checkSizes(Grid{4096, 4096, 1.0, 1.0}, 1000000, SlicedWassersteinOptions{180, 4},
+                                                "test"));
+}
+
 }  // namespace
 }  // namespace swarm::control

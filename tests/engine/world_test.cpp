@@ -439,5 +439,37 @@ TEST(WorldContracts, BrokenCallsThrowContractErrorBadPositionsInputError) {
   EXPECT_THROW(World(d, overlapping, 1), InputError);
 }
 
+// Issue 25: what Box2D cannot simulate is refused with the reason before a body exists. A radius of
+// 1e-40 m, an arena of 1e308 m or 1e39 m scaled to Box2D's units overflowed its float positions and
+// tripped its asserts (SIGABRT); a mass of 1e-300 kg became 0 in float, which Box2D takes for 1 kg
+// (the robots froze under the tracker's forces), 1e-40 and 1e300 kg made its velocities non-finite.
+TEST(WorldContracts, ValuesOutsideBox2dsRangeAreRefusedWithTheReason) {
+  PointArray one(1, 2);
+  one << 0.5, 0.5;
+  const auto refused = [&](const WorldDescription& d, const std::string& part) {
+    try {
+      World world(d, one, 1);
+      return std::string("built");
+    } catch (const InputError& e) {
+      const std::string what = e.what();
+      return what.find(part) != std::string::npos && what.find("float") != std::string::npos ? std::string("") : what;
+    }
+  };
+  EXPECT_EQ(refused(sameRobots(1, 1e-40, 0.01), "robot radii"), "");
+  EXPECT_EQ(refused(sameRobots(1, 1e-5, 0.01), "robot radii"), "");  // 1e5 radii across: beyond 65536
+  for (const double mass : {1e-300, 1e-40, 1e300}) EXPECT_EQ(refused(sameRobots(1, 0.005, mass), "robot mass"), "");
+  WorldDescription wide = sameRobots(1, 0.005, 0.01, Arena{1e8, 1.0});
+  one << 5e7, 0.5;
+  EXPECT_EQ(refused(wide, "robot radii"), "");
+  one << 0.5, 0.5;
+  WorldDescription mixed = sameRobots(3, 0.005, 0.01);
+  mixed.robots[0].radius_m = 0.0002;  // 25 times smaller than the median
+  EXPECT_THROW(checkBox2dRange(mixed), InputError);
+  EXPECT_THROW(checkBox2dRange(sameRobots(1, 0.005, 0.01), 1e-12), InputError);  // a float step of 1 ps
+  // The edges of the range are allowed: the check is not stricter than it says.
+  EXPECT_NO_THROW(checkBox2dRange(sameRobots(1, 1.0 / kMaxBox2dArenaOverRadius, kMinBox2dMass_kg), kMinBox2dStep_s));
+  EXPECT_NO_THROW(checkBox2dRange(sameRobots(1, 0.005, kMaxBox2dMass_kg)));
+}
+
 }  // namespace
 }  // namespace swarm::engine

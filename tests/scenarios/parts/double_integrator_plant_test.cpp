@@ -10,6 +10,8 @@
 
 #include <cmath>
 #include <cstdio>
+#include <string>
+#include <utility>
 
 namespace swarm::scenario {
 namespace {
@@ -113,6 +115,36 @@ TEST(DoubleIntegratorPlant, FrozenRobotStopsAndWallsReflect) {
   EXPECT_LE(p->state.positions_m(1, 0), 1.0);
   EXPECT_GE(p->state.positions_m(1, 0), 0.0);
   EXPECT_THROW(p->plant->freezeRobot(2), ContractError);
+}
+
+// Issue 25: at the default di-max-accel = 2 m/s^2 the tracker's answer to the noise is clipped in 2.9%
+// of the substeps, and free robots diffused at 1.04-1.05 of sigma. The plant warns below the limit
+// that keeps the clipping under 0.1% (2.8 m/s^2 here), and that limit is where the excess goes:
+// the same noise (one seed) with and without a limit.
+TEST(DoubleIntegratorPlant, ClippedNoiseDiffusesFasterAndTheWarningSaysWhere) {
+  const auto msd = [](const std::string& max_accel) {
+    ScenarioConfig c = diConfig(3000, 5e-4, 20.0);
+    setParameter(c, "di-max-accel", max_accel, "test");
+    auto p = buildPlant(c);
+    const PointArray still = PointArray::Zero(3000, 2);
+    test::RecordingTimer timer;
+    for (int k = 0; k < 25; ++k) p->plant->step(still, 0.02, p->state, timer);
+    const PointArray x0 = p->state.positions_m;
+    for (int k = 0; k < 200; ++k) p->plant->step(still, 0.02, p->state, timer);
+    std::string warned;
+    for (const auto& w : p->warnings) warned += w;
+    return std::pair{(p->state.positions_m - x0).rowwise().squaredNorm().mean(), warned};
+  };
+  const auto [unlimited, unlimited_warning] = msd("inf");
+  const auto [clipped, clipped_warning] = msd("2");
+  const auto [edge, edge_warning] = msd("2.8");
+  std::printf("double integrator: MSD at di-max-accel 2 / inf = %.4f, 2.8 / inf = %.4f\n", clipped / unlimited,
+              edge / unlimited);
+  EXPECT_GT(clipped / unlimited, 1.02);
+  EXPECT_LT(edge / unlimited, 1.01);
+  EXPECT_NE(clipped_warning.find("clips the tracker's answer to the noise"), std::string::npos) << clipped_warning;
+  EXPECT_EQ(edge_warning.find("clips"), std::string::npos) << edge_warning;
+  EXPECT_EQ(unlimited_warning.find("clips"), std::string::npos) << unlimited_warning;
 }
 
 }  // namespace

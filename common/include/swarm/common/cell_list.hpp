@@ -17,9 +17,14 @@ namespace swarm {
 class CellList {
  public:
   // Queries reach up to min_cell_m; cells are larger where that would make more than ~4 cells a
-  // point. Points outside [0, width] x [0, height] go to the border cells.
+  // point, also in a strip far longer than wide (at most 12 N + 1 cells in all: the count is bounded
+  // by construction). Points outside [0, width] x [0, height] go to the border cells.
   CellList(double width_m, double height_m, double min_cell_m, int max_points) {
-    const double floor_cell = std::sqrt(width_m * height_m / (4.0 * std::max(1, max_points)));
+    if (!(width_m > 0.0 && height_m > 0.0 && std::isfinite(width_m * height_m)) || !(min_cell_m >= 0.0))
+      throw ContractError("CellList: region " + std::to_string(width_m) + " x " + std::to_string(height_m) +
+                          " m, cells of at least " + std::to_string(min_cell_m) + " m");
+    const double points = 4.0 * std::max(1, max_points);
+    const double floor_cell = std::max(std::sqrt(width_m * height_m / points), std::max(width_m, height_m) / points);
     cell_m_ = std::max(min_cell_m, floor_cell);
     nx_ = std::max(1, static_cast<int>(std::ceil(width_m / cell_m_)));
     ny_ = std::max(1, static_cast<int>(std::ceil(height_m / cell_m_)));

@@ -29,6 +29,7 @@
 #include <swarm/common/types.hpp>
 #include <swarm/control/grid.hpp>
 
+#include <string>
 #include <vector>
 
 namespace swarm::control {
@@ -53,8 +54,15 @@ class SlicedWasserstein {
  public:
   static constexpr int kMaxDirections = 180;
 
-  // Sizes every buffer for up to max_points points. Throws ContractError for options out of range.
+  // Sizes every buffer for up to max_points points. Throws ContractError for options out of range,
+  // and the InputError of checkSizes.
   SlicedWasserstein(const Grid& grid, int max_points, SlicedWassersteinOptions options = {});
+
+  // Throws InputError (requireDerivedSize, naming `cause`) if an array for up to max_points points
+  // would be too large: bins of width min(dx, dy) / bins_per_cell cover each direction's projection of
+  // the arena, so cells of very unequal sides (an arena far longer than wide) need many. Builds nothing.
+  static void checkSizes(const Grid& grid, int max_points, const SlicedWassersteinOptions& options,
+                         const std::string& cause);
 
   // The target density (ny x nx, >= 0, positive mass; normalised here). Throws InputError for a
   // negative or non-finite cell or zero mass. O(K (4 nx ny + bins)); allocates nothing.

@@ -73,6 +73,31 @@ class World {
   std::unique_ptr<Impl> impl_;
 };
 
+// What Box2D simulates faithfully, checked by every Box2D world (World, PartitionedWorld,
+// DiffDriveWorld) and, before anything is built, by the Box2D plants' validation. Box2D computes in
+// float with tolerances (a linear slop of 0.005 units) tuned for bodies about a unit across, and the
+// internal scale puts the median robot radius at 0.5 units, so:
+//  - the arena's larger side is at most kMaxBox2dArenaOverRadius median radii: float positions then
+//    resolve 0.002 units (0.4 of the slop) everywhere up to the walls;
+//  - every radius is within kMaxBox2dRadiusRatio of the median (internal radii 0.025 to 10 units: no
+//    disc below 5 slops, none larger than Box2D's tuned range);
+//  - every mass is in [kMinBox2dMass_kg, kMaxBox2dMass_kg] (masses, inverse masses and impulses are
+//    float; beyond it they underflow to zero, which Box2D replaces by 1 kg, or overflow);
+//  - a Box2D step is at least kMinBox2dStep_s (its time is a float; the noise force grows as 1/sqrt(h)).
+// Throws InputError naming the value, the allowed range and the reason.
+inline constexpr double kMaxBox2dArenaOverRadius = 65536.0;
+inline constexpr double kMaxBox2dRadiusRatio = 20.0;
+inline constexpr double kMinBox2dMass_kg = 1e-12;
+inline constexpr double kMaxBox2dMass_kg = 1e12;
+inline constexpr double kMinBox2dStep_s = 1e-9;
+struct Box2dBodyRange {
+  double min_radius_m = 0.0, median_radius_m = 0.0, max_radius_m = 0.0;
+  double min_mass_kg = 0.0, max_mass_kg = 0.0;
+};
+void checkBox2dRange(const Arena& arena, const Box2dBodyRange& bodies, double substep_s);
+// The same for a description's robots (substep_s 0: not checked).
+void checkBox2dRange(const WorldDescription& description, double substep_s = 0.0);
+
 // World's and PartitionedWorld's noise figures: the noise's speed bound (m/s) and the Box2D steps a
 // substep needs so that it stays within kNoiseShareOfMaxTranslation of the per-step clamp.
 double noiseSpeedBound(const ActuatorNoise& noise);

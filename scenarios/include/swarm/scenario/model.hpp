@@ -139,6 +139,15 @@ int robotsOfTypeB(int robots, double fraction_b);
 // (checked before anything is allocated): the loop's state holds ~25 doubles a robot, the plant its
 // registration's bytes_per_robot (a Box2D body with its fixture, proxy and contacts: ~1 kB more).
 void checkRobotMemory(const std::string& plant_name, int robots);
+// The same check for any other size a run derives from its parameters (each robot's own estimate of
+// a distributed estimator): InputError "<what> would need about X GiB, more than 80% of ...".
+void checkMemory(const std::string& what, double needed_bytes);
+
+// Times the loop acts on only at the end of a control period (samples, figures, switches, failures):
+// "" when t is a whole number of periods of dt (to 1e-9 of a period), else the words of a warning,
+// "NAME = T s is not a multiple of dt = DT s: it takes effect at the first period at or after it (t =
+// T' s)", so that a request the loop rounds is never rounded silently.
+std::string offControlPeriod(const std::string& name, double time_s, double dt_s);
 
 // The most control periods a run may have: step counts and times stay exact in a double.
 inline constexpr double kMaxControlPeriods = 9007199254740992.0;  // 2^53

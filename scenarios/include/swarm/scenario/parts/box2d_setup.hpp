@@ -3,6 +3,7 @@
 // calibrated for the plant's tracker gain.
 #pragma once
 
+#include <swarm/engine/world.hpp>
 #include <swarm/engine/world_description.hpp>
 #include <swarm/scenario/registry.hpp>
 
@@ -17,6 +18,11 @@ struct Box2dSolverParams {
 // the solver settings, validated.
 engine::WorldDescription box2dWorldDescription(const SimulationModel& model, const Box2dSolverParams& solver,
                                                double tracker_gain_per_s);
+
+// The model's bodies, arena and substep against what Box2D simulates faithfully
+// (engine::checkBox2dRange), from the scalars alone: the Box2D plants' validate hooks.
+engine::Box2dBodyRange box2dBodyRange(const ModelSpec& model);
+void checkBox2dModel(const ModelSpec& model);
 
 void registerBox2dSolverSection(PartRegistry& registry);
 

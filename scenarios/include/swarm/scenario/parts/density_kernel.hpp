@@ -16,6 +16,15 @@ struct DensityKernelParams {
 // The estimator of the central supervisor with these settings on the model's grid.
 control::KernelDensityEstimator makeCentralKde(const DensityKernelParams& kernel, const SimulationModel& model);
 
+// Refuses a bandwidth the reflected grid KDE cannot estimate with on this grid and arena, naming
+// `parameter` and the range that works: below a quarter of a cell's larger side the kernels fall
+// between cell centres along that axis (the estimate loses the swarm); above a quarter of the
+// arena's smaller side the images no longer hold the kernel's mass. Every user of the kernel checks
+// its bandwidth here (the estimators, the evaluation's reference). With `warnings`, a bandwidth under
+// one cell is named as spiky.
+void checkBandwidth(double bandwidth_m, const std::string& parameter, const ModelSpec& model,
+                    std::vector<std::string>* warnings);
+
 void registerDensityKernelSection(PartRegistry& registry);
 
 }  // namespace swarm::scenario
