@@ -549,6 +549,8 @@ std::string defaultFontPath() { return "/usr/share/fonts/truetype/dejavu/DejaVuS
 
 namespace {
 
+constexpr double kMinUnscaledShapePeak = 1e-100, kMaxUnscaledShapePeak = 1e100;
+
 // Smooth, mask, floor and normalise a raw shape (>= 0, some mass): the same for every target.
 GridField finishTarget(GridField shape, const std::string& what, const Grid& grid, const CellMask& obstacle_mask,
                        const TargetOptions& options) {
@@ -562,6 +564,11 @@ GridField finishTarget(GridField shape, const std::string& what, const Grid& gri
     throw InputError(what + ": obstacle mask is " + std::to_string(obstacle_mask.rows()) + " x " +
                      std::to_string(obstacle_mask.cols()) + ", grid is " + std::to_string(grid.ny) + " x " +
                      std::to_string(grid.nx));
+  // A shape's scale is arbitrary (an array in any unit): one whose peak is far from 1 is brought to
+  // peak 1 first, so that the blur and the mass can neither overflow (cells of 1e308) nor lose it
+  // to subnormals (cells of 1e-320). Shapes near 1 (every built-in one) are left bitwise as they are.
+  if (const double peak = shape.maxCoeff(); !(peak >= kMinUnscaledShapePeak && peak <= kMaxUnscaledShapePeak))
+    shape /= peak;
   if (options.smoothing_m > 0.0) smoothReflecting(grid, options.smoothing_m, shape);
   finishTargetInPlace(grid, obstacle_mask, options.floor_fraction, shape, what.c_str());
   return shape;

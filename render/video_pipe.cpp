@@ -4,6 +4,7 @@
 #include <poll.h>
 #include <signal.h>
 #include <spawn.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -127,6 +128,7 @@ void VideoPipe::write(const Image& frame) {
                                 std::to_string(height_));
   if (abandoned_) return;  // the run is stopping; ffmpeg was given up
   if (fd_ < 0) throw std::runtime_error("video '" + path_ + "': already finished");
+  ++frames_written_;
   const std::uint8_t* data = frame.rgb.data();
   std::size_t left = frame.rgb.size();
   auto last_progress = Clock::now();
@@ -180,6 +182,11 @@ void VideoPipe::finish() {
     }
     const std::string how = describeExit();
     if (how != "exited with status 0") throw std::runtime_error("video '" + path_ + "': ffmpeg " + how);
+    struct stat info {};
+    if (frames_written_ > 0 && (::stat(path_.c_str(), &info) != 0 || info.st_size == 0))
+      throw std::runtime_error("video '" + path_ + "': ffmpeg exited with status 0 but left " +
+                               (::stat(path_.c_str(), &info) != 0 ? std::string("no file") : std::string("an empty file")) +
+                               " after " + std::to_string(frames_written_) + " frames (is the ffmpeg on PATH a real one?)");
   }
 }
 

@@ -23,7 +23,8 @@ class VideoPipe {
   // ffmpeg that accepts nothing for kStallAfterStopSeconds is given up: the pipe is closed, ffmpeg
   // ended, a warning printed, and later frames are dropped, so an interrupt never waits for it.
   void write(const Image& frame);
-  // Closes the pipe and waits for ffmpeg; throws if it exited with an error. Idempotent. After a
+  // Closes the pipe and waits for ffmpeg; throws if it exited with an error, or exited 0 without
+  // leaving a non-empty file after frames were written (a wrapper that writes nothing). Idempotent. After a
   // stop request it waits at most kStallAfterStopSeconds, then ends ffmpeg.
   void finish();
 
@@ -40,6 +41,7 @@ class VideoPipe {
   pid_t pid_ = -1;
   int status_ = 0;  // ffmpeg's wait status once reaped
   bool abandoned_ = false;
+  long long frames_written_ = 0;
 };
 
 }  // namespace swarm::render

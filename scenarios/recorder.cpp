@@ -449,6 +449,18 @@ std::string summaryJson(const RunOutcome& outcome, const ScenarioConfig& config,
   return summary.str() + "\n";
 }
 
+void checkPanels(const std::optional<render::Layout>& layout, int local_robot, int robots, bool local_estimates,
+                 const std::string& estimator) {
+  if (local_robot >= robots)
+    throw InputError("local-robot = " + std::to_string(local_robot) + ": the run has " + std::to_string(robots) +
+                     " robots (0 to " + std::to_string(robots - 1) + ")");
+  if (layout && !local_estimates &&
+      std::find(layout->panels.begin(), layout->panels.end(), render::Panel::Local) != layout->panels.end())
+    throw InputError("layout: the `local` panel shows one robot's own estimate, which estimator '" + estimator +
+                     "' does not make (it would say \"no data\"): choose a distributed estimator (consensus or "
+                     "local-kde), or leave the panel out");
+}
+
 RecorderOptions RecorderOptions::of(const ScenarioConfig& config) {
   return RecorderOptions{config.params<OutputParams>(), config.params<RenderParams>(), config.params<EvaluationParams>(),
                          formatConfigJson(config)};
@@ -479,6 +491,10 @@ void registerOutputSections(PartRegistry& registry) {
       throw InputError("sample-interval = " + formatDouble(o.sample_interval_s) +
                        " s is shorter than the control period dt = " + formatDouble(m.dt_s) +
                        " s: samples are taken once per period at most; use sample-interval >= dt");
+    if (const std::string late = offControlPeriod("sample-interval", o.sample_interval_s, m.dt_s); !late.empty())
+      check.warnings.push_back(late + ", and each later sample at the first period at or after its multiple of " +
+                               formatDouble(o.sample_interval_s) + " s, so samples are unevenly spaced; the t column "
+                               "of metrics.csv (and fields/t.npy) holds the actual times");
     if (o.trajectory && static_cast<double>(m.robots) * m.duration_s / o.sample_interval_s > 2e9)
       check.warnings.push_back("trajectory.csv will hold more than 2e9 rows");
   };
@@ -551,14 +567,25 @@ void registerOutputSections(PartRegistry& registry) {
   rendering.validate = [](const SectionCheck& check) {
     const RenderParams& r = check.params<RenderParams>();
     const ModelSpec& m = check.model;
+    const bool local_estimates = PartRegistry::instance().estimator(m.parts.estimator).traits.local_estimates;
+    checkPanels(r.frames || r.video ? std::optional(render::parseLayout(r.layout)) : std::nullopt, r.local_robot,
+                m.robots, local_estimates, m.parts.estimator);
     if ((r.frames || r.video) && r.fps * m.dt_s > 1.0 + 1e-9)
       throw InputError("fps = " + formatDouble(r.fps) + " 1/s: frames are taken once per control period at most, so " +
                        formatDouble(1.0 / m.dt_s) + " per simulated second with dt = " + formatDouble(m.dt_s) +
                        " s (a video at " + formatDouble(r.fps) + " fps would play too fast); use fps <= 1/dt");
-    for (const double t : r.figure_times_s)
+    if ((r.frames || r.video) && r.fps * m.dt_s <= 1.0 + 1e-9)
+      if (const std::string late = offControlPeriod("the frame interval 1 / fps", 1.0 / r.fps, m.dt_s); !late.empty())
+        check.warnings.push_back(late + ", and frame k at the first period at or after k / fps, so frames are up to dt "
+                                 "late and unevenly spaced (a jerky video); an fps that divides 1 / dt = " +
+                                 formatDouble(1.0 / m.dt_s) + " gives evenly spaced frames");
+    for (const double t : r.figure_times_s) {
       if (t > m.duration_s + 1e-9 * m.dt_s)
         throw InputError("figure-times: " + formatDouble(t) + " s is after the end of the run (duration = " +
                          formatDouble(m.duration_s) + " s)");
+      if (const std::string late = offControlPeriod("figure-times: a snapshot", t, m.dt_s); !late.empty())
+        check.warnings.push_back(late + "; its column is labelled with that time");
+    }
   };
   registry.add(std::move(rendering));
 }

@@ -190,6 +190,14 @@ void Simulation::updateControl(Timer& timer) {
   estimator_->estimate(EstimatorInput{s, s.all_counted ? nullptr : &s.counted, s.time_s}, estimate);
   s.l2_error = control::l2Distance(m.grid, s.p_hat, s.p_star);
   s.mass = control::integrate(m.grid, s.p_hat);
+  if (!s.all_counted && !estimate_empty_warned_ &&
+      std::none_of(s.counted.begin(), s.counted.end(), [](unsigned char c) { return c != 0; })) {
+    estimate_empty_warned_ = true;  // once; allocates only then
+    warnings_.push_back("no robot is left in the density estimate from t = " + formatNumber(s.time_s) +
+                        " s (every robot left it, e.g. fail-mode vanish with fail-fraction 1): p_hat is then the "
+                        "uniform density 1 / area, a placeholder without information; its mass (1) and l2_error "
+                        "describe that placeholder, not the swarm, and the controller acts on it");
+  }
   if (!(s.mass > 0.5 && s.mass < 2.0) && !estimate_mass_warned_) {  // once; allocates only then
     estimate_mass_warned_ = true;
     warnings_.push_back("the density estimate's mass is " + formatNumber(s.mass) + " at t = " + formatNumber(s.time_s) +

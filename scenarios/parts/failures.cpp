@@ -1,5 +1,6 @@
 // behaviour failures: a seeded random fraction of the robots stops responding at fail-time. They
 // freeze where they stand (a static obstacle for bodies) and, in vanish mode, leave the estimate.
+#include <swarm/common/format.hpp>
 #include <swarm/scenario/outputs.hpp>
 #include <swarm/scenario/parts/failures.hpp>
 #include <swarm/scenario/registry.hpp>
@@ -37,8 +38,18 @@ std::vector<int> chooseFailingRobots(int n, int count, std::uint64_t seed) {
 FailureBehaviour::FailureBehaviour(const FailureParams& params, std::vector<int> failing_robots, int robots)
     : params_(params), failing_(std::move(failing_robots)), counted_(robots) {}
 
+std::vector<std::string> FailureBehaviour::metricColumns() const {
+  if (params_.fail_mode == FailMode::Vanish) return {"robots_in_estimate"};
+  return {};
+}
+
+void FailureBehaviour::metricValues(double* values) const {
+  if (params_.fail_mode == FailMode::Vanish) values[0] = counted_;
+}
+
 void FailureBehaviour::afterPhysics(BehaviourContext& context) {
   SimulationState& s = context.state;
+  if (failing_.empty()) return;  // a fraction that rounds to no robot (named in a warning)
   if (happened_ || s.time_s + 1e-9 * context.model.dt_s < params_.fail_time_s) return;
   const bool vanish = params_.fail_mode == FailMode::Vanish;
   for (const int i : failing_) {
@@ -105,6 +116,7 @@ void FailureBehaviour::writeSummary(JsonObject& summary, const RunHistory& histo
       .add("fail_mode", params_.fail_mode == FailMode::Vanish ? "vanish" : "obstacle")
       .add("happened", happened_)
       .add("active_in_estimate", counted_)
+      .add("estimate_without_robots", happened_ && counted_ == 0)
       .add("l2_error_before", r.l2_before)
       .add("l2_error_peak_after", r.l2_peak_after)
       .add("peak_time_s", r.peak_time_s)
@@ -129,12 +141,21 @@ void registerFailures(PartRegistry& registry) {
               &P::fail_mode, "mode", {{"obstacle", FailMode::Obstacle}, {"vanish", FailMode::Vanish}});
   r.validate = [](const SectionCheck& check) {
     const P& p = check.params<P>();
+    const int robots = check.model.robots;
+    if (p.fail_fraction > 0.0 && failingCount(p, robots) == 0)
+      check.warnings.push_back("fail-fraction = " + formatDouble(p.fail_fraction) + " of " + std::to_string(robots) +
+                               " robots rounds to 0 robots (round(N x fraction)): no robot fails; one robot needs at "
+                               "least " + formatNumber(0.5 / robots) + "; the summary's failure block says so");
+    if (const std::string late = offControlPeriod("fail-time", p.fail_time_s, check.model.dt_s);
+        p.fail_fraction > 0.0 && !late.empty())
+      check.warnings.push_back(late + "; the summary's fail_time_s is the time asked for");
     if (p.fail_fraction > 0.0 && p.fail_time_s >= check.model.duration_s)
       check.warnings.push_back("fail-time = " + formatDouble(p.fail_time_s) +
                                " s is not before the end of the run (duration = " + formatDouble(check.model.duration_s) +
                                " s): no robot fails");
   };
-  r.enabled = [](const PartBuildContext& context) { return failingCount(context.params<P>(), context.model.robots) > 0; };
+  // On whenever asked for, also when the fraction rounds to no robot: the summary then says 0 failed.
+  r.enabled = [](const PartBuildContext& context) { return context.params<P>().fail_fraction > 0.0; };
   r.build = [](const PartBuildContext& context) {
     const P& p = context.params<P>();
     const int n = context.model.robots;

@@ -234,6 +234,10 @@ void registerTargetSchedules(PartRegistry& registry) {
       control::TargetOptions options = check.model.targetOptions();
       options.parameter = "targets entry";
       control::checkTargetSpec(entry.spec, options);
+      if (const std::string late = offControlPeriod("targets: the switch to '" + entry.spec + "'", entry.time_s,
+                                                    check.model.dt_s);
+          !late.empty() && !relay_params.interpolate)
+        check.warnings.push_back(late);
     }
     if (sequence.back().time_s >= check.model.duration_s)
       check.warnings.push_back(

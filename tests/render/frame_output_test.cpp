@@ -6,6 +6,7 @@
 #include <array>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <map>
 
 #include "demo_snapshot.hpp"
@@ -148,6 +149,33 @@ TEST(FrameOutput, NothingRequestedStillRendersAndCounts) {
   out.close();
   EXPECT_EQ(out.framesWritten(), 1u);
   EXPECT_THROW(out.submit(Snapshot{}), std::logic_error);
+}
+
+// Issue 25: an "ffmpeg" that took every frame and exited 0 without writing the file left a run that
+// said complete. No file (or an empty one) after frames is an error naming the video.
+TEST(FrameOutput, AnFfmpegThatWritesNoFileIsAnError) {
+  const auto dir = tempDir();
+  std::filesystem::create_directories(dir / "bin");
+  { std::ofstream(dir / "bin" / "ffmpeg") << "#!/bin/sh\ncat > /dev/null\nexit 0\n"; }
+  std::filesystem::permissions(dir / "bin" / "ffmpeg", std::filesystem::perms::owner_all);
+  const std::string path = std::getenv("PATH");
+  ::setenv("PATH", (dir / "bin").c_str(), 1);
+  FrameOutput::Options o;
+  o.video_path = (dir / "run.mp4").string();
+  o.width = 64;
+  o.height = 48;
+  o.fps = 10;
+  std::string message;
+  try {
+    FrameOutput out(o);
+    for (int i = 0; i < 3; ++i) out.submit(testing::makeDemoSnapshot(10, i * 0.1, false, 8));
+    out.close();
+  } catch (const std::runtime_error& e) {
+    message = e.what();
+  }
+  ::setenv("PATH", path.c_str(), 1);
+  EXPECT_NE(message.find("exited with status 0 but left no file after 3 frames"), std::string::npos) << message;
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -95,10 +95,16 @@ for k in 1 2 3 4 5; do
   check_p1 "SIGKILL $k of a rerun"
 done
 
-# A numerical fault and a full disk: the new run is marked failed, the old one kept aside.
-"$exe" --quiet --physics ideal --alpha 1e300 --max-speed inf --out "$work/p1" 2> "$work/fault.txt"; rc=$?
-[[ $rc -eq 1 && $(state "$work/p1") == failed && ! -e "$work/p1/summary.json" ]] \
-  && ok "numerical fault: exit 1, run.json failed, no summary" || fail "numerical fault rc=$rc state $(state "$work/p1"): $(cat "$work/fault.txt")"
+# A runtime failure and a full disk: the new run is marked failed, the old one kept aside. (No input
+# makes a numerical fault any more: values that would overflow are refused; the failure here is an
+# "ffmpeg" that reads every frame, exits 0 and writes no file, which is not a complete video: issue 25.)
+mkdir -p "$work/null-bin"
+printf '#!/bin/sh\ncat > /dev/null\nexit 0\n' > "$work/null-bin/ffmpeg"
+chmod +x "$work/null-bin/ffmpeg"
+PATH="$work/null-bin:$PATH" "$exe" --quiet --physics ideal --robots 64 --duration 0.2 --video --size 64x48 --fps 25 \
+  --out "$work/p1" 2> "$work/fault.txt"; rc=$?
+[[ $rc -eq 1 && $(state "$work/p1") == failed && ! -e "$work/p1/summary.json" ]] && grep -q "wrote\|left no file" "$work/fault.txt" \
+  && ok "ffmpeg without a file: exit 1, run.json failed, no summary" || fail "ffmpeg without a file rc=$rc state $(state "$work/p1"): $(cat "$work/fault.txt")"
 (ulimit -f 64; trap '' XFSZ; exec "$exe" --quiet --robots 400 --duration 5 --trajectory --out "$work/p1") 2> "$work/full.txt"; rc=$?
 [[ $rc -eq 1 && $(state "$work/p1") == failed && ! -e "$work/p1/summary.json" ]] && grep -q "trajectory.csv" "$work/p1/run.json" \
   && ok "disk full: exit 1, run.json failed naming trajectory.csv" || fail "disk full rc=$rc: $(cat "$work/full.txt")"

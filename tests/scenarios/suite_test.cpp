@@ -282,6 +282,46 @@ TEST(Failures, NoRobotIsLimitedOnceEveryRobotHasVanished) {
   }
 }
 
+// Issue 25: with every robot vanished, p_hat became the uniform density and metrics said mass 1 as
+// if the swarm were estimated. It is said plainly, and marked in metrics and the summary.
+TEST(Failures, AnEstimateWithoutRobotsIsNamedAndMarked) {
+  ScenarioConfig c = small("ideal");
+  c.params<FailureParams>().fail_fraction = 1.0;
+  c.params<FailureParams>().fail_time_s = 0.1;
+  c.params<FailureParams>().fail_mode = FailMode::Vanish;
+  Simulation simulation(c);
+  const FailureBehaviour& failures = *simulation.behaviour<FailureBehaviour>();
+  ASSERT_EQ(failures.metricColumns(), std::vector<std::string>{"robots_in_estimate"});
+  double in_estimate = -1.0;
+  failures.metricValues(&in_estimate);
+  EXPECT_EQ(in_estimate, 200.0);
+  EXPECT_FALSE(hasWarning(simulation, "no robot is left in the density estimate"));
+  for (int step = 0; step < 10; ++step) simulation.advance();
+  failures.metricValues(&in_estimate);
+  EXPECT_EQ(in_estimate, 0.0);
+  EXPECT_TRUE(hasWarning(simulation, "no robot is left in the density estimate from t = 0.1 s"));
+  EXPECT_NEAR(simulation.state().mass, 1.0, 1e-9);  // the placeholder's, as the warning says
+  JsonObject summary;
+  failures.writeSummary(summary, RunHistory{{0.0, 0.2}, {1.0, 0.9}});
+  EXPECT_NE(summary.str().find("\"estimate_without_robots\": true"), std::string::npos) << summary.str();
+}
+
+// Issue 25: fail-fraction 1e-9 failed no robot with no warning and no failure block.
+TEST(Failures, AFractionOfNoRobotStillWritesItsBlock) {
+  ScenarioConfig c = small("ideal");
+  c.params<FailureParams>().fail_fraction = 1e-9;
+  c.params<FailureParams>().fail_time_s = 0.1;
+  Simulation simulation(c);
+  EXPECT_TRUE(hasWarning(simulation, "rounds to 0 robots"));
+  for (int step = 0; step < 10; ++step) simulation.advance();
+  const FailureBehaviour* failures = simulation.behaviour<FailureBehaviour>();
+  ASSERT_NE(failures, nullptr);
+  EXPECT_FALSE(failures->happened());
+  JsonObject summary;
+  failures->writeSummary(summary, RunHistory{{0.0, 0.2}, {1.0, 0.9}});
+  EXPECT_NE(summary.str().find("\"failed_robots\": 0"), std::string::npos) << summary.str();
+}
+
 // Issue 17: point robots went through obstacles (only a warning said so); they are held by them.
 TEST(Obstacles, PointRobotsStayOutOfObstacles) {
   ScenarioConfig c = small("ideal", 2000);

@@ -60,6 +60,11 @@ struct RecorderOptions {
   static RecorderOptions of(const ScenarioConfig& config);
 };
 
+// The panels a run can fill: local-robot names one of its robots, and the `local` panel of a layout
+// (null: no frames) needs an estimator with each robot's own estimate. InputError otherwise.
+void checkPanels(const std::optional<render::Layout>& layout, int local_robot, int robots, bool local_estimates,
+                 const std::string& estimator);
+
 // The output directory of a run: `out`, else out/<scenario>.
 std::string outputDirectory(const ScenarioConfig& config);
 

@@ -122,6 +122,7 @@ class Simulation {
   StageProfile profile_;
   std::vector<std::string> warnings_;
   bool estimate_mass_warned_ = false;
+  bool estimate_empty_warned_ = false;
   StageHook stage_hook_;
   std::unique_ptr<Plant> plant_;
   std::unique_ptr<DensityEstimator> estimator_;

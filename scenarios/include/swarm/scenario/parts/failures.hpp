@@ -24,6 +24,9 @@ class FailureBehaviour : public Behaviour {
   void afterPhysics(BehaviourContext& context) override;
   void afterControl(BehaviourContext& context) override;
   void writeSummary(JsonObject& summary, const RunHistory& history) const override;
+  // vanish: robots_in_estimate, the robots the estimate counts (0: p_hat is the uniform placeholder).
+  std::vector<std::string> metricColumns() const override;
+  void metricValues(double* one_per_column) const override;
 
   const std::vector<int>& failingRobots() const { return failing_; }  // ascending indices
   bool happened() const { return happened_; }
