@@ -9,6 +9,7 @@
 #include <swarm/scenario/registry.hpp>
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -50,7 +51,9 @@ namespace {
 
 double parseDoubleText(const std::string& raw, bool allow_inf, const std::string& allowed) {
   const std::string text = trim(raw);
-  if (text == "inf" || text == "+inf" || text == "infinity") {
+  std::string lower = text;  // INF, Infinity: strtod reads them too, so they are infinity in any case
+  std::transform(lower.begin(), lower.end(), lower.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  if (lower == "inf" || lower == "+inf" || lower == "infinity" || lower == "+infinity") {
     if (allow_inf) return std::numeric_limits<double>::infinity();
     throw InputError("infinity is not allowed; allowed: " + allowed);
   }
@@ -62,6 +65,9 @@ double parseDoubleText(const std::string& raw, bool allow_inf, const std::string
     throw InputError(std::string("out of range (") + (std::abs(value) > 1.0 ? "too large" : "too small") +
                      " for a double); allowed: " + allowed);
   if (!std::isfinite(value)) throw InputError("not a finite number; allowed: " + allowed);
+  if (std::abs(value) > kMaxParameterMagnitude)  // no quantity here is that large; products of two would overflow
+    throw InputError("out of range (beyond " + formatNumber(kMaxParameterMagnitude) +
+                     " in magnitude, where a product of parameters overflows a double); allowed: " + allowed);
   return value;
 }
 
@@ -186,6 +192,13 @@ ParameterSpec textParameter(std::string name, std::string help, ConfigField<std:
   return spec;
 }
 
+std::optional<bool> parseBooleanWord(const std::string& text) {
+  const std::string t = trim(text);
+  if (t == "true" || t == "1" || t == "on" || t == "yes") return true;
+  if (t == "false" || t == "0" || t == "off" || t == "no") return false;
+  return std::nullopt;
+}
+
 ParameterSpec switchParameter(std::string name, std::string help, ConfigField<bool> field) {
   ParameterSpec spec;
   spec.name = std::move(name);
@@ -193,10 +206,9 @@ ParameterSpec switchParameter(std::string name, std::string help, ConfigField<bo
   spec.allowed = "true or false";
   spec.is_switch = true;
   spec.parse = [get = field.get](ScenarioConfig& c, const std::string& text) {
-    const std::string t = trim(text);
-    if (t == "true" || t == "1" || t == "on" || t == "yes") get(c) = true;
-    else if (t == "false" || t == "0" || t == "off" || t == "no") get(c) = false;
-    else throw InputError("not a boolean; allowed: true or false");
+    const std::optional<bool> value = parseBooleanWord(text);
+    if (!value) throw InputError("not a boolean; allowed: true or false");
+    get(c) = *value;
   };
   spec.format = [read = field.read](const ScenarioConfig& c) { return std::string(read(c) ? "true" : "false"); };
   return spec;

@@ -29,7 +29,11 @@ ToolOption textOption(std::string flag, std::string value_name, std::string help
 
 ToolOption switchOption(std::string flag, std::string help, bool& target) {
   ToolOption option{std::move(flag), "", std::move(help), nullptr};
-  option.apply = [&target](const std::string&) { target = true; };
+  option.apply = [&target](const std::string& value) {
+    const std::optional<bool> word = value.empty() ? std::optional<bool>(true) : parseBooleanWord(value);
+    if (!word) throw InputError("not a boolean; allowed: true or false (or the switch alone)");
+    target = *word;
+  };
   return option;
 }
 
@@ -90,9 +94,10 @@ void parseToolOptions(int argc, const char* const* argv, const std::vector<ToolO
     }
     std::string value;
     if (eq != std::string::npos) {
-      if (it->value_name.empty()) throw InputError("--" + flag + " takes no value");
-      value = arg.substr(eq + 1);
-    } else if (!it->value_name.empty()) {
+      value = arg.substr(eq + 1);  // a switch reads it as a boolean
+    } else if (it->value_name.empty()) {  // a switch: alone, or followed by true / false
+      if (i + 1 < argc && parseBooleanWord(argv[i + 1])) value = argv[++i];
+    } else {
       if (i + 1 >= argc) throw InputError("--" + flag + " needs a value (" + it->value_name + ")");
       value = argv[++i];
     }

@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -521,6 +523,51 @@ TEST(TargetTest, ArrayErrorsNameTheFileTheCellAndTheRule) {
   expectError("npy:" + writeNpy("short.npy", a, false, "(40, 32)"), "needs 10240 data bytes");
   expectError("npy:", "no file given");
   expectError("csv:" + tempDir().file("missing.csv"), "not found");
+}
+
+// Issue 25: an array's scale is arbitrary. Two cells of 1e308 overflowed the mass (p* came out with
+// mass 0.01, the floor alone); cells of 1e-320 made the normalisation infinite (a runtime fault).
+TEST(TargetTest, ArraysOfAnyScaleBecomeTheSameDensity) {
+  const Grid g{16, 8, 2.0, 1.0};
+  TargetOptions options;  // the default smoothing and floor
+  GridField shape = GridField::Zero(8, 16);
+  shape(2, 3) = shape(2, 4) = 1.0;
+  const GridField reference = makeTargetFromArray(shape, "unit", g, CellMask(), options);
+  for (const double scale : {1e308, 1e-320, 1e150, 1e-150}) {
+    const GridField scaled = (shape * scale).eval();
+    for (const GridField& p : {makeTargetFromArray(scaled, "scaled", g, CellMask(), options),
+                               makeTargetDensity("npy:" + writeNpy("scaled.npy", scaled), g, CellMask(), options)}) {
+      ASSERT_TRUE(p.allFinite()) << scale;
+      EXPECT_NEAR(integrate(g, p), 1.0, 1e-12) << scale;
+      EXPECT_NEAR((p - reference).cwiseAbs().maxCoeff() / reference.maxCoeff(), 0.0, 1e-12) << scale;
+    }
+  }
+  const GridField flat = GridField::Constant(8, 16, 1e-320);  // all subnormal: the uniform density
+  const GridField p = makeTargetFromArray(flat, "subnormal", g, CellMask(), options);
+  EXPECT_NEAR(p.minCoeff(), 0.5, 1e-12);
+  EXPECT_NEAR(p.maxCoeff(), 0.5, 1e-12);
+}
+
+// Issue 25: an .npy or a PNG file read as CSV printed its raw bytes in the message. It is named as
+// what it is, and any quoted text is printable (control bytes and invalid UTF-8 escaped).
+TEST(TargetTest, ABinaryFileReadAsCsvIsNamedWithoutItsBytes) {
+  const auto printable = [](const std::string& message) {
+    return std::all_of(message.begin(), message.end(), [](char c) {
+      const auto byte = static_cast<unsigned char>(c);
+      return byte >= 0x20 && byte < 0x7F;
+    });
+  };
+  const std::string npy = errorOf("csv:" + writeNpy("array.npy", GridField::Ones(4, 4)));
+  EXPECT_NE(npy.find("is a NumPy .npy array"), std::string::npos) << npy;
+  EXPECT_TRUE(printable(npy)) << npy;
+  const std::string png = errorOf("csv:" + brightTopRowImage());
+  EXPECT_NE(png.find("is a PNG image, not CSV text"), std::string::npos) << png;
+  EXPECT_TRUE(printable(png)) << png;
+  const std::string bytes = errorOf("csv:" + writeBytes("latin1.csv", std::string("1,2\n3,\xff\x01x\n")));
+  EXPECT_NE(bytes.find("'\\xff\\x01x' is not a number"), std::string::npos) << bytes;
+  EXPECT_TRUE(printable(bytes)) << bytes;
+  const std::string long_cell = errorOf("csv:" + writeBytes("long.csv", "1," + std::string(5000, 'a') + "\n"));
+  EXPECT_LT(long_cell.size(), 400u) << "a long cell is cut in the message";
 }
 
 // Issue 17: a dim 16-bit image (its brightest pixel 100 of 65535, below one 8-bit step) was read at

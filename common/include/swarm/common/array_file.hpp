@@ -6,6 +6,7 @@
 #pragma once
 
 #include <swarm/common/files.hpp>
+#include <swarm/common/text.hpp>
 #include <swarm/common/types.hpp>
 
 #include <cmath>
@@ -106,7 +107,17 @@ inline GridField parseNpy(const std::string& bytes, const std::string& what) {
   return out;
 }
 
+// What a file that is not CSV text is, from its first bytes ("" if it may be text).
+inline std::string binaryKind(const std::string& bytes) {
+  if (bytes.rfind("\x93NUMPY", 0) == 0) return "a NumPy .npy array (name it *.npy, or write npy:PATH)";
+  if (bytes.rfind("\x89PNG", 0) == 0) return "a PNG image";
+  if (bytes.find('\0') != std::string::npos) return "a binary file";
+  return "";
+}
+
 inline GridField parseCsv(const std::string& text, const std::string& what) {
+  if (const std::string kind = binaryKind(text.substr(0, 4096)); !kind.empty())
+    throw InputError(what + ": is " + kind + ", not CSV text (rows of comma-separated numbers)");
   std::vector<double> values;
   long long columns = -1, rows = 0, line_number = 0;
   std::size_t start = 0;
@@ -131,8 +142,8 @@ inline GridField parseCsv(const std::string& text, const std::string& what) {
       const double v = std::strtod(cell.c_str(), &stop);
       const bool only_space = stop != cell.c_str() && std::string(stop).find_first_not_of(" \t") == std::string::npos;
       if (!only_space)
-        throw InputError(what + ": line " + std::to_string(line_number) + " (" + at(rows, column) + "): '" + cell +
-                         "' is not a number");
+        throw InputError(what + ": line " + std::to_string(line_number) + " (" + at(rows, column) + "): '" +
+                         printableText(cell, 40) + "' is not a number");
       values.push_back(v);
       ++column;
       if (comma == std::string::npos) break;

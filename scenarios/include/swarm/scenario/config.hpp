@@ -16,6 +16,7 @@
 #include <functional>
 #include <limits>
 #include <map>
+#include <optional>
 #include <set>
 #include <string>
 #include <typeindex>
@@ -122,12 +123,19 @@ template <class Enum>
 ParameterSpec enumParameter(std::string name, std::string help, ConfigField<Enum> field, std::string noun,
                             std::vector<std::pair<std::string, Enum>> names);
 
+// No number parameter may exceed this in magnitude (infinity aside, where a range allows it): the
+// loop multiplies parameters with each other and with densities, which would overflow a double.
+inline constexpr double kMaxParameterMagnitude = 1e100;
+
 // The readers behind every number and integer parameter (and the batch tools' own options): throw
 // InputError("not a number; allowed: ...") or ("out of range; allowed: ...") without the key.
 double parseNumberInRange(const std::string& text, const Range& range);
 long long parseIntegerInRange(const std::string& text, long long lo, long long hi);
 // "AxB" or "A" (square), both integers within [lo, hi].
 std::pair<int, int> parseIntegerPair(const std::string& text, long long lo, long long hi, const std::string& allowed);
+// A switch's value as every switch reads it: true / false (also 1 / 0, on / off, yes / no); null
+// for anything else. A switch on a command line may be followed by one of these words.
+std::optional<bool> parseBooleanWord(const std::string& text);
 // Comma-separated numbers in the range (empty items skipped).
 std::vector<double> parseNumberList(const std::string& text, const Range& range, const std::string& allowed);
 
