@@ -53,7 +53,10 @@ std::vector<ScenarioDefinition> makeBuiltinScenarios() {
   all.push_back({"crowding",
                  "an infeasible target (denser than discs can pack), run as given and capped; writes compare.md",
                  {{"radius", "0.01"}, {"mass", "0.04"}, {"target", "two-blobs"}, {"duration", "20"}},
-                 {}, {}});
+                 {}, {},
+                 "each crowding run is two runs (uncapped/ and capped/) and a comparison, with no summary.json of its "
+                 "own; sweep transport with crowding's parameters (radius = 0.01, mass = 0.04, duration = 20) and "
+                 "feasible-target = [false, true] instead"});
   // A heterogeneous swarm: a quarter of the robots have 1.6x the radius and 2.56x the mass (same
   // areal density). The discs cover 11% of the arena, so the two-blob peaks stay below the packing limit.
   all.push_back({"mixed", "transport of a swarm of two robot sizes and masses (radius-b, mass-b, fraction-b)",

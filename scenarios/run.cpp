@@ -8,6 +8,7 @@
 #include <swarm/scenario/version.hpp>
 
 #include <swarm/common/stop.hpp>
+#include <swarm/common/text.hpp>
 
 #include <chrono>
 #include <cmath>
@@ -120,7 +121,8 @@ ParsedCommandLine parseCommandLine(const ScenarioDefinition& definition, int arg
     }
     if (args[i] == "--list-parameters") {  // for sweeps over programs with parts of their own
       parsed.exit_now = true;
-      parsed.printed = parameterCatalogText();
+      parsed.printed = parameterCatalogText() +
+                       (definition.not_batchable.empty() ? "" : "not-batchable " + definition.not_batchable + "\n");
       return parsed;
     }
     if (args[i] == "--config" || args[i].rfind("--config=", 0) == 0) {
@@ -168,8 +170,8 @@ ParsedCommandLine parseCommandLine(const ScenarioDefinition& definition, int arg
     std::string value;
     if (arg.find('=') != std::string::npos) {
       value = arg.substr(arg.find('=') + 1);
-    } else if (spec->is_switch) {
-      value = "true";
+    } else if (spec->is_switch) {  // --fields, or --fields false as docs/usage.md writes it
+      value = i + 1 < args.size() && parseBooleanWord(args[i + 1]) ? args[++i] : "true";
     } else {
       if (i + 1 >= args.size()) throw InputError("--" + spec->name + " needs a value (" + spec->allowed + ")");
       value = args[++i];
@@ -344,14 +346,15 @@ const std::atomic<int>* installStopSignalHandlers(bool restart_interrupted_calls
 int runProgram(const std::string& program, const std::function<int()>& body) {
   try {
     return body();
-  } catch (const InputError& error) {
-    std::fprintf(stderr, "%s: error: %s\n", program.c_str(), error.what());
+  } catch (const InputError& error) {  // messages may quote input: printed escaped
+    std::fprintf(stderr, "%s: error: %s\n", program.c_str(), printableText(error.what()).c_str());
     return kExitBadInput;
   } catch (const ContractError& error) {
-    std::fprintf(stderr, "%s: internal error (a bug, please report it): %s\n", program.c_str(), error.what());
+    std::fprintf(stderr, "%s: internal error (a bug, please report it): %s\n", program.c_str(),
+                 printableText(error.what()).c_str());
     return kExitRuntimeError;
   } catch (const std::exception& error) {
-    std::fprintf(stderr, "%s: error: %s\n", program.c_str(), error.what());
+    std::fprintf(stderr, "%s: error: %s\n", program.c_str(), printableText(error.what()).c_str());
     return kExitRuntimeError;
   }
 }

@@ -4,6 +4,7 @@
 #include <swarm/common/types.hpp>
 #include <swarm/scenario/outputs.hpp>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -85,11 +86,55 @@ const char* runStateName(RunState state) {
   return "?";
 }
 
+namespace {
+
+// What each tool writes at the top of its directory. A scenario executable (transport, obstacles, a
+// program of one's own ...) writes scenarioRunOutputs(); the other tools are named here.
+struct ToolOutputs {
+  const char* tool;
+  std::vector<std::string> names;
+};
+const std::vector<ToolOutputs>& toolOutputs() {
+  static const std::vector<ToolOutputs> tools = {
+      {"scenario", scenarioRunOutputs()},
+      {"crowding", {"run.json", "compare.csv", "compare.md", "uncapped", "capped"}},
+      {"sweep", {"run.json", "sweep.csv", "runs"}},
+      {"robustness", {"run.json", "runs", "runs.csv", "report.csv", "report.md", "compare.png", "compare.svg"}},
+      {"distributed",
+       {"run.json", "runs", "runs.csv", "report.csv", "report.md", "plateau.png", "plateau.svg", "disagreement.png",
+        "disagreement.svg"}},
+  };
+  return tools;
+}
+
+const ToolOutputs& toolOf(const std::string& program) {
+  for (const ToolOutputs& tool : toolOutputs())
+    if (program == tool.tool) return tool;
+  return toolOutputs().front();  // every other program is a scenario executable
+}
+
+}  // namespace
+
 RunManifest::RunManifest(std::string dir, std::string program, std::vector<std::string> arguments,
                          const std::vector<std::string>& earlier_outputs)
     : dir_(std::move(dir)), program_(std::move(program)), started_utc_(utcNow("%Y-%m-%dT%H:%M:%SZ")),
       arguments_(std::move(arguments)) {
-  for (const std::string& name : earlier_outputs)
+  // One run of one tool per directory: what another tool wrote here moves aside whatever this one
+  // keeps (a batch's runs/ stays only for a batch of the same tool, which resumes them).
+  const ToolOutputs& own = toolOf(program_);
+  const std::optional<RunManifestRecord> earlier = readRunManifest(dir_);
+  const bool same_tool = !earlier || &toolOf(earlier->program) == &own;
+  std::vector<std::string> moved = earlier_outputs;
+  const auto add = [&moved](const std::string& name) {
+    if (std::find(moved.begin(), moved.end(), name) == moved.end()) moved.push_back(name);
+  };
+  if (!same_tool)
+    for (const std::string& name : own.names) add(name);
+  for (const ToolOutputs& tool : toolOutputs())
+    if (&tool != &own)
+      for (const std::string& name : tool.names)
+        if (std::find(own.names.begin(), own.names.end(), name) == own.names.end()) add(name);
+  for (const std::string& name : moved)
     for (const std::string& entry : {name, name + ".tmp"}) {
       const std::string from = dir_ + "/" + entry;
       if (!exists(from)) continue;
@@ -146,6 +191,8 @@ std::optional<RunManifestRecord> readRunManifest(const std::string& dir) {
     if (key == "state" && is_string) {
       record.state = value.substr(1);
       has_state = true;
+    } else if (key == "program" && is_string) {
+      record.program = value.substr(1);
     } else if (key.rfind("arguments[", 0) == 0 && is_string) {
       record.arguments.push_back(value.substr(1));
     }

@@ -307,8 +307,8 @@ int distributedMain(int argc, char** argv) {
   program.requirePart("plant", opt.plant, "--plant");
   for (const std::string& estimator : parseNames(opt.estimators, "--estimators"))
     program.requirePart("estimator", estimator, "--estimators");
-  const std::string out =
-      opt.out_dir.empty() ? "out/distributed_" + std::filesystem::path(opt.scenario).filename().string() : opt.out_dir;
+  const std::string out = b::normaliseOutputDirectory(
+      opt.out_dir.empty() ? "out/distributed_" + std::filesystem::path(opt.scenario).filename().string() : opt.out_dir);
   const std::string runs_dir = out + "/runs";
   std::vector<b::Assignment> fixed = b::checkAssignments(
       program.catalog, opt.sets,

@@ -473,8 +473,8 @@ int robustnessMain(int argc, char** argv) {
   const std::string& exe = program.executable;
   std::stringstream names(opt.controllers);
   for (std::string name; std::getline(names, name, ',');) program.requirePart("controller", swarm::trim(name), "--controllers");
-  const std::string out =
-      opt.out_dir.empty() ? "out/robustness_" + std::filesystem::path(opt.scenario).filename().string() : opt.out_dir;
+  const std::string out = b::normaliseOutputDirectory(
+      opt.out_dir.empty() ? "out/robustness_" + std::filesystem::path(opt.scenario).filename().string() : opt.out_dir);
   const std::string runs_dir = out + "/runs";
 
   std::vector<b::Assignment> fixed = checkedSets(program, opt);

@@ -2,6 +2,7 @@
 // of a scenario executable on all local cores (and over MPI ranks when built with MPI), resumable,
 // aggregated into DIR/sweep.csv. See docs/sweeps.md.
 #include <swarm/common/files.hpp>
+#include <swarm/common/text.hpp>
 #include <swarm/common/types.hpp>
 #include <swarm/scenario/batch.hpp>
 #include <swarm/scenario/outputs.hpp>
@@ -138,9 +139,8 @@ int sweepMain(int argc, char** argv, int rank, int ranks) {
   }
   const b::GridFile grid = b::parseGridText(text, grid_path, exe.empty() ? nullptr : &catalog);
   const std::vector<b::RunSpec> runs = b::expandGrid(grid);
-  const std::string out = opt.out_dir.empty()
-                              ? "out/" + std::filesystem::path(grid_path).stem().string()
-                              : opt.out_dir;
+  const std::string out = b::normaliseOutputDirectory(
+      opt.out_dir.empty() ? "out/" + std::filesystem::path(grid_path).stem().string() : opt.out_dir);
   const std::string runs_dir = out + "/runs";
 
   checkEveryCombination(exe, grid, runs, runs_dir, catalog, rank == 0 && ::isatty(STDERR_FILENO));
@@ -237,10 +237,10 @@ int main(int argc, char** argv) {
   try {
     code = sweepMain(argc, argv, rank, ranks);
   } catch (const swarm::InputError& error) {
-    if (rank == 0) std::fprintf(stderr, "sweep: error: %s\n", error.what());
+    if (rank == 0) std::fprintf(stderr, "sweep: error: %s\n", swarm::printableText(error.what()).c_str());
     code = sc::kExitBadInput;
   } catch (const std::exception& error) {
-    std::fprintf(stderr, "sweep: error: %s\n", error.what());
+    std::fprintf(stderr, "sweep: error: %s\n", swarm::printableText(error.what()).c_str());
     code = sc::kExitRuntimeError;
 #ifdef SWARM_WITH_MPI
     // The other ranks may be waiting in a collective: end them all (bad input, in contrast, is seen

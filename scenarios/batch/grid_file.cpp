@@ -87,8 +87,10 @@ ScenarioCatalog ScenarioCatalog::parse(const std::string& listing) {
     if (kind == "parameter" && lines >> a) catalog.parameters[a] = a;
     else if (kind == "alias" && lines >> a >> b) catalog.parameters[a] = b;
     else if (kind == "part" && lines >> a >> b) catalog.parts[a].push_back(b);
+    else if (kind == "not-batchable") std::getline(lines >> std::ws, catalog.not_batchable);
     else throw std::runtime_error("--list-parameters printed an unexpected line starting '" + kind + "'");
   }
+  if (catalog.parameters.empty()) throw std::runtime_error("--list-parameters listed no parameter");
   return catalog;
 }
 
@@ -123,11 +125,17 @@ ScenarioCatalog queryScenarioCatalog(const std::string& executable) {
     throw InputError(executable + " is not a scenario program: it does not list its parameters (--list-parameters exit " +
                      std::to_string(code) + (listing.empty() ? "" : ": " + listing.substr(0, 300)) +
                      "); a scenario is transport, obstacles, ... or a program of one's own built on swarm::scenario");
+  ScenarioCatalog catalog;
   try {
-    return ScenarioCatalog::parse(listing);
+    catalog = ScenarioCatalog::parse(listing);
   } catch (const std::runtime_error& error) {
     throw InputError(executable + " is not a scenario program: " + error.what());
   }
+  // A program whose run is not one scenario run (crowding: two runs and a comparison) cannot be read
+  // back by a batch: refused before anything runs, with its own reason.
+  if (!catalog.not_batchable.empty())
+    throw InputError(executable + " cannot be run by a batch tool: " + catalog.not_batchable);
+  return catalog;
 }
 
 void ScenarioProgram::requirePart(const std::string& kind, const std::string& part, const std::string& flag) const {

@@ -162,10 +162,32 @@ std::string joinArguments(const std::vector<std::string>& arguments) {
   return text;
 }
 
+std::string normaliseOutputDirectory(const std::string& dir) {
+  if (dir.empty()) return dir;
+  std::error_code ec;
+  fs::path path = fs::weakly_canonical(fs::absolute(dir, ec), ec);
+  if (ec) path = fs::absolute(dir, ec).lexically_normal();
+  std::string text = path.string();
+  while (text.size() > 1 && text.back() == '/') text.pop_back();
+  return text;
+}
+
+namespace {
+
+// The arguments with the value of --out in its normal spelling.
+std::vector<std::string> withNormalOut(std::vector<std::string> arguments) {
+  for (std::size_t i = 0; i + 1 < arguments.size(); ++i)
+    if (arguments[i] == "--out") arguments[i + 1] = normaliseOutputDirectory(arguments[i + 1]);
+  return arguments;
+}
+
+}  // namespace
+
 bool runIsComplete(const std::string& run_dir, const std::vector<std::string>& arguments) {
   // run.json is the run's own record of what ran and whether it finished (docs/reliability.md).
   const auto manifest = readRunManifest(run_dir);
-  if (!manifest || manifest->state != "complete" || manifest->arguments != arguments) return false;
+  if (!manifest || manifest->state != "complete" || withNormalOut(manifest->arguments) != withNormalOut(arguments))
+    return false;
   const auto summary = readSummary(run_dir + "/summary.json");
   return summary && !summary->interrupted;
 }
@@ -281,7 +303,10 @@ PoolResult runPool(const std::string& executable, const std::vector<RunSpec>& ru
         ++result.not_started;  // interrupted: rerun next time
       } else {
         ++result.failed;
-        result.failures.emplace_back(p.run->name, p.dir + "/log.txt");
+        result.failures.emplace_back(p.run->name, p.dir + "/log.txt" +
+                                                      (code == 0 ? std::string(" (it exited 0 without leaving a complete "
+                                                                               "run.json and summary.json there)")
+                                                                 : ""));
       }
     }
   } catch (...) {

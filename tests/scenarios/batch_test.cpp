@@ -228,3 +228,43 @@ TEST(BatchGrid, PartsAreSweptAndAProgramsOwnPartsComeFromItsCatalog) {
                swarm::InputError);  // one parameter twice, under its two spellings
   EXPECT_THROW(b::ScenarioCatalog::parse("bogus line\n"), std::runtime_error);
 }
+
+// Issue 25: a sweep's resume depended on how --out was spelled (a trailing slash, an absolute path,
+// another working directory reran every finished run). One spelling for all, also for what a run
+// recorded before.
+TEST(BatchRuns, TheOutputDirectoryHasOneSpellingAndResumeFindsItsRuns) {
+  namespace fs = std::filesystem;
+  const fs::path base = fs::temp_directory_path() / ("batch_spelling_" + std::to_string(::getpid()));
+  fs::create_directories(base / "sub");
+  const fs::path previous = fs::current_path();
+  fs::current_path(base);
+  const std::string absolute = fs::weakly_canonical(base / "d").string();
+  for (const std::string spelling : {"d", "d/", "./d", "d//", "sub/../d", absolute, absolute + "/"})
+    EXPECT_EQ(b::normaliseOutputDirectory(spelling), absolute) << spelling;
+  fs::create_directories(base / "d" / "runs" / "r");
+  const std::string run_dir = (base / "d" / "runs" / "r").string();
+  const auto args = [](const std::string& out) {
+    return std::vector<std::string>{"--quiet", "--out", out + "/runs/r", "--set", "seed=1"};
+  };
+  std::ofstream(base / "d" / "runs" / "r" / "summary.json") << "{\"interrupted\": false}";
+  // A run an earlier sweep recorded with a relative --out, resumed from the same working directory.
+  sc::RunManifest(run_dir, "transport", args("d"), {}).finish(sc::RunState::Complete, 0);
+  for (const std::string spelling : {"d", "d/", absolute})
+    EXPECT_TRUE(b::runIsComplete(run_dir, args(b::normaliseOutputDirectory(spelling)))) << spelling;
+  // A run recorded as sweeps now record it (normalised), resumed from another working directory.
+  sc::RunManifest(run_dir, "transport", args(absolute), {}).finish(sc::RunState::Complete, 0);
+  fs::current_path(base / "sub");
+  EXPECT_TRUE(b::runIsComplete(run_dir, args(b::normaliseOutputDirectory("../d"))));
+  EXPECT_FALSE(b::runIsComplete(run_dir, args(b::normaliseOutputDirectory("d"))));  // sub/d is another place
+  fs::current_path(previous);
+  fs::remove_all(base);
+}
+
+// Issue 25: a program a batch cannot read back (crowding: two runs and a comparison, no summary of
+// its own) says so in its catalog, and one that lists nothing is no scenario.
+TEST(BatchGrid, ACatalogSaysWhenTheProgramCannotBeBatched) {
+  const b::ScenarioCatalog crowding = b::ScenarioCatalog::parse("parameter robots\nnot-batchable two runs per directory\n");
+  EXPECT_EQ(crowding.not_batchable, "two runs per directory");
+  EXPECT_EQ(b::ScenarioCatalog::parse("parameter robots\n").not_batchable, "");
+  EXPECT_THROW(b::ScenarioCatalog::parse(""), std::runtime_error);  // /bin/true lists nothing
+}

@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -144,14 +145,71 @@ TEST_F(RunDirectory, AFailedRunIsMarkedFailedBesideNoSummary) {
   c.params<OutputParams>().out_dir = dir_.string();
   ScenarioConfig good = c;
   runScenario(ScenarioDefinition{"transport", "test", {}, nullptr, nullptr}, good, nullptr);  // an earlier, finished run
-  setParameter(c, "alpha", "1e300", "test");
-  EXPECT_ANY_THROW(runScenario(ScenarioDefinition{"transport", "test", {}, nullptr, nullptr}, c, nullptr));
+  // A numerical fault mid-run (no input makes one: a NaN put into the field after the first period).
+  const SimulationSetup fault = [](const std::shared_ptr<Simulation>& simulation) {
+    simulation->setStageHookForTesting([](Stage stage, SimulationState& s) {
+      if (stage == Stage::Field && s.steps == 1) s.vx_m_per_s(0, 0) = std::nan("");
+    });
+  };
+  EXPECT_THROW(runScenario(ScenarioDefinition{"transport", "test", {}, nullptr, nullptr}, c, nullptr, {}, fault),
+               NumericalFault);
   const auto record = readRunManifest(dir_.string());
   ASSERT_TRUE(record);
   EXPECT_EQ(record->state, "failed");
   EXPECT_FALSE(fs::exists(dir_ / "summary.json"));  // never the earlier run's beside this one
   ASSERT_EQ(staleDirectories().size(), 1u);
   EXPECT_TRUE(fs::exists(staleDirectories()[0] / "summary.json"));
+}
+
+// Issue 25: a directory holds the outputs of one run of one tool. transport then crowding kept
+// transport's summary.json, metrics.csv and error.png beside crowding's complete manifest; the
+// reverse kept compare.md, capped/ and uncapped/; transport into a sweep's directory kept sweep.csv
+// and runs/. Whatever another tool wrote moves aside; a batch keeps only its own runs to resume.
+TEST_F(RunDirectory, WhatAnotherToolWroteMovesAsideAndABatchKeepsOnlyItsOwnRuns) {
+  const auto earlier = [&](const std::string& program, std::initializer_list<const char*> files,
+                           std::initializer_list<const char*> dirs) {
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    for (const char* d : dirs) fs::create_directories(dir_ / d / "inside");
+    for (const char* f : files) std::ofstream(dir_ / f) << "earlier";
+    RunManifest(dir_.string(), program, {}, {}).finish(RunState::Complete, 0);
+    std::ofstream(dir_ / "notes.txt") << "mine";
+  };
+  const auto left = [&] {
+    std::set<std::string> names;
+    for (const auto& entry : fs::directory_iterator(dir_)) names.insert(entry.path().filename().string());
+    names.erase(".lock");
+    names.erase("notes.txt");  // not a tool's: stays
+    for (const auto& stale : staleDirectories()) names.erase(stale.filename().string());
+    return names;
+  };
+  const std::set<std::string> only_manifest{"run.json"};
+  const std::vector<std::string> crowding{"run.json", "compare.csv", "compare.md", "uncapped", "capped"};
+
+  earlier("transport", {"summary.json", "metrics.csv", "error.png"}, {"fields"});
+  { RunManifest manifest(dir_.string(), "crowding", {}, crowding); }
+  EXPECT_EQ(left(), only_manifest);
+  ASSERT_EQ(staleDirectories().size(), 1u);
+  EXPECT_TRUE(fs::exists(staleDirectories()[0] / "error.png"));
+  EXPECT_TRUE(fs::exists(dir_ / "notes.txt"));
+
+  earlier("crowding", {"compare.md", "compare.csv"}, {"capped", "uncapped"});
+  { RunManifest manifest(dir_.string(), "transport", {}, scenarioRunOutputs()); }
+  EXPECT_EQ(left(), only_manifest);
+
+  earlier("sweep", {"sweep.csv"}, {"runs"});
+  { RunManifest manifest(dir_.string(), "transport", {}, scenarioRunOutputs()); }
+  EXPECT_EQ(left(), only_manifest);
+
+  earlier("sweep", {"sweep.csv"}, {"runs"});  // the same batch again: it resumes its runs
+  { RunManifest manifest(dir_.string(), "sweep", {}, {}); }
+  EXPECT_EQ(left(), (std::set<std::string>{"run.json", "runs", "sweep.csv"}));
+  EXPECT_TRUE(staleDirectories().empty());
+
+  earlier("sweep", {"sweep.csv"}, {"runs"});  // another batch: a sweep's runs are not its own
+  { RunManifest manifest(dir_.string(), "robustness", {}, {}); }
+  EXPECT_EQ(left(), only_manifest);
+  EXPECT_TRUE(fs::exists(staleDirectories()[0] / "runs" / "inside"));
 }
 
 }  // namespace

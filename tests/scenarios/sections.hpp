@@ -16,12 +16,20 @@
 #include <initializer_list>
 #include <string>
 #include <utility>
+#include <vector>
 
 namespace swarm::scenario {
 
 // Sets parameters by name, as a flag would (an InputError is a broken test).
 inline void setParameters(ScenarioConfig& config, std::initializer_list<std::pair<const char*, std::string>> values) {
   for (const auto& [name, value] : values) setParameter(config, name, value, "test");
+}
+
+// The warnings without the Box2D plant's soft-contact one, which the paper's defaults (5 mm robots,
+// 4 substeps) always give: tests of other warnings count theirs alone.
+inline std::vector<std::string> withoutSoftContactWarning(std::vector<std::string> warnings) {
+  std::erase_if(warnings, [](const std::string& w) { return w.rfind("robots will overlap by up to about", 0) == 0; });
+  return warnings;
 }
 
 }  // namespace swarm::scenario

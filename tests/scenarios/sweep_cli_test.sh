@@ -75,19 +75,23 @@ err=$("$bin/robustness" --controllers feedback,feedback --out "$work/bad" 2>&1);
 err=$("$bin/distributed" --radii 0.1,0.1 --out "$work/bad" 2>&1); rc=$?
 [[ $rc -eq 2 && "$err" == *"is listed twice"* ]] && ok "distributed duplicate: $err" || fail "distributed duplicate rc=$rc: $err"
 
-# 6. A failing run (a numerical fault at run time) is reported with its log and does not stop the
-#    others; exit 1.
+# 6. A failing run (a failure at run time: an "ffmpeg" that writes no video) is reported with its log
+#    and does not stop the others; exit 1.
+mkdir -p "$work/null-bin"
+printf '#!/bin/sh\ncat > /dev/null\nexit 0\n' > "$work/null-bin/ffmpeg"
+chmod +x "$work/null-bin/ffmpeg"
 cat > "$work/fail.toml" <<TOML
 scenario = "transport"
 [fixed]
 duration = 0.2
 robots = 64
 physics = "ideal"
-max-speed = "inf"
+size = "64x48"
+fps = 25
 [grid]
-alpha = [0.03, 1e300]
+video = [false, true]
 TOML
-err=$("$bin/sweep" "$work/fail.toml" --out "$work/f" 2>&1); rc=$?
+err=$(PATH="$work/null-bin:$PATH" "$bin/sweep" "$work/fail.toml" --out "$work/f" 2>&1); rc=$?
 [[ $rc -eq 1 && "$err" == *"failed; see $work/f/runs/"*"/log.txt"* && "$err" == *"1 failed"* ]] && ok "failure reported" || fail "failure rc=$rc: $err"
 [[ $(grep -c ',ok,' "$work/f/sweep.csv") -eq 1 && $(grep -c ',failed,1,' "$work/f/sweep.csv") -eq 1 ]] || fail "fail sweep.csv: $(cat "$work/f/sweep.csv")"
 

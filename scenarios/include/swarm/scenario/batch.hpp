@@ -44,6 +44,8 @@ struct ScenarioCatalog {
   std::map<std::string, std::string> parameters;  // name or alias -> canonical name
   // "plant" / "estimator" / "controller" / "target-schedule" -> names
   std::map<std::string, std::vector<std::string>> parts;
+  // Why a batch cannot run the program ("" if it can): its "not-batchable REASON" line.
+  std::string not_batchable;
   static ScenarioCatalog parse(const std::string& listing);
   bool operator==(const ScenarioCatalog&) const = default;
   // The canonical name of a parameter or alias ('_' and '-' alike); "" if the program has none.
@@ -54,7 +56,8 @@ struct ScenarioCatalog {
   const std::vector<std::string>& partsOf(const std::string& kind) const;
 };
 // Runs `executable --list-parameters`. Throws InputError naming the executable if it is not a
-// scenario program (it does not list its parameters: sweep, robustness, engine_demo ...).
+// scenario program (it does not list its parameters: sweep, robustness, engine_demo ...), or is one
+// whose runs a batch cannot read (its not-batchable line: crowding).
 ScenarioCatalog queryScenarioCatalog(const std::string& executable);
 
 // The scenario program a batch tool runs and what it accepts: a user's program with parts of its own
@@ -99,6 +102,12 @@ std::string selfExecutablePath(const char* argv0);
 // Runs exe with args, waits, returns its exit status (128+signal if killed); stdout and stderr
 // together in *output. For quick queries such as --print-config.
 int runCapture(const std::string& executable, const std::vector<std::string>& args, std::string* output);
+
+// A batch's output directory as one spelling of its place: absolute, symbolic links and "." / ".."
+// resolved, no trailing '/'. Every batch tool takes its --out through it, and runIsComplete reads a
+// run's recorded --out through it, so a resume finds its runs however DIR was spelled (d, d/, ./d,
+// /abs/d, from another working directory).
+std::string normaliseOutputDirectory(const std::string& dir);
 
 // The command line of a run (without the executable path): --quiet --out DIR --set k=v ... --set seed=S.
 std::vector<std::string> runArguments(const RunSpec& run, const std::string& run_dir);

@@ -26,6 +26,9 @@ struct ScenarioDefinition {
   std::function<void(ScenarioConfig&)> set_defaults;
   // Obstacles of the scenario's own, added to the configuration's (empty = none).
   std::function<std::vector<engine::Obstacle>(const ScenarioConfig&)> make_obstacles;
+  // Why a batch tool cannot run this program ("" if it can): a program whose run is not one scenario
+  // run in its directory (crowding: two runs and a comparison). --list-parameters says so.
+  std::string not_batchable = "";
 };
 
 // A configuration holding the scenario's defaults (none of them counts as set by the user).

@@ -40,7 +40,10 @@ class RunManifest {
  public:
   // Under the directory's lock: moves the entries of `earlier_outputs` that exist in dir (run.json
   // first, so a crash midway never leaves a complete-looking run) into dir/stale-<UTC time>/, then
-  // writes run.json with "state": "running". Throws std::runtime_error if it cannot.
+  // writes run.json with "state": "running". A directory holds one tool's run: everything another
+  // tool writes moves aside too (a crowding run's compare.md under transport, a sweep's runs/ under
+  // robustness), and, when run.json names another tool, this tool's own names as well (a batch
+  // resumes only its own runs). Throws std::runtime_error if it cannot.
   RunManifest(std::string dir, std::string program, std::vector<std::string> arguments,
               const std::vector<std::string>& earlier_outputs);
   // A manifest never finished by its owner (an exception went past) records "failed".
@@ -65,6 +68,7 @@ class RunManifest {
 
 struct RunManifestRecord {
   std::string state;                   // running, complete, interrupted, failed
+  std::string program;                 // the tool that ran (transport, crowding, sweep ...)
   std::vector<std::string> arguments;  // the command line after the program
 };
 // DIR/run.json read back; null if absent or not a manifest.
