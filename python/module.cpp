@@ -9,6 +9,7 @@
 #include <swarm/common/format.hpp>
 #include <swarm/common/hash.hpp>
 #include <swarm/common/stop.hpp>
+#include <swarm/common/text.hpp>
 #include <swarm/render/renderer.hpp>
 #include <swarm/scenario/config.hpp>
 #include <swarm/scenario/factory.hpp>
@@ -79,6 +80,28 @@ py::dict gridInfo(const swarm::control::Grid& g) {
   return d;
 }
 
+using RealArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+// `value` as a C-ordered float64 array, without NumPy's silent casts: complex values (which a cast
+// would cut to their real part, with only a ComplexWarning) are refused naming `what`. Null when
+// the value is not numeric at all (the caller names its type or shape).
+RealArray realArray(const py::handle& value, const std::string& what) {
+  py::array raw;
+  try {
+    raw = py::array::ensure(value);  // its own dtype: a list of complex numbers stays complex
+  } catch (py::error_already_set&) {
+  }
+  if (raw && raw.dtype().kind() == 'c')
+    throw swarm::InputError(what + ": complex values; give real numbers (the imaginary part would be lost)");
+  RealArray array;
+  if (!raw) return array;
+  try {
+    array = RealArray::ensure(raw);
+  } catch (py::error_already_set&) {
+  }
+  return array;
+}
+
 // A law written in Python: fn(positions, p_hat, p_star, grid) -> N x 2 velocity targets (m/s), or a
 // tuple (targets, vx, vy) with the law's own field on the grid (ny x nx, m/s: rendered and written to
 // fields/ like a built-in law's). Called once a period with the GIL held, on read-only views of the
@@ -138,13 +161,12 @@ class PythonController final : public sc::Controller {
   template <class Period>
   static void copyChecked(const py::object& value, Eigen::Index rows, Eigen::Index columns, const char* what,
                           const std::string& expected, const Period& period, double* out) {
-    if (py::isinstance<py::array>(value) && value.cast<py::array>().dtype().kind() == 'c')
+    RealArray array;
+    try {
+      array = realArray(value, "the Python controller returned (" + std::string(what) + ")");
+    } catch (const swarm::InputError&) {
       throw ControllerError("the Python controller returned complex values (" + std::string(what) + ") at " + period() +
                             "; it must return real numbers: " + expected);
-    py::array_t<double, py::array::c_style | py::array::forcecast> array;
-    try {
-      array = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(value);
-    } catch (py::error_already_set&) {
     }
     if (!array || array.ndim() != 2 || array.shape(0) != rows || array.shape(1) != columns)
       throw ControllerError("the Python controller returned " + describe(value) + " (" + what + ") at " + period() +
@@ -174,6 +196,46 @@ class PythonController final : public sc::Controller {
   const std::int64_t& steps_;
 };
 
+// Ctrl-C during Simulation.advance: Python's own SIGINT handler only trips a flag that nobody reads
+// while the GIL is released, so a control period of seconds would run to its end. While any
+// simulation advances, SIGINT also sets the process's stop request (which the long phases poll, as
+// the executables' handler does) and is passed on to Python's handler, whose KeyboardInterrupt is
+// raised once the period stops. Installed and removed under the GIL, counted across simulations.
+struct sigaction g_python_sigint {};
+int g_forwarding = 0;
+
+extern "C" void forwardInterrupt(int signal_number) {
+  swarm::stopRequest().store(signal_number);
+  if (g_python_sigint.sa_handler != SIG_DFL && g_python_sigint.sa_handler != SIG_IGN)
+    g_python_sigint.sa_handler(signal_number);
+}
+
+class InterruptForwarding {
+ public:
+  InterruptForwarding() {
+    if (g_forwarding++ > 0) return;
+    struct sigaction current {};
+    ::sigaction(SIGINT, nullptr, &current);
+    // Only over a plain handler (Python's): a default or ignored SIGINT stays as it is.
+    if (current.sa_handler == SIG_DFL || current.sa_handler == SIG_IGN || (current.sa_flags & SA_SIGINFO) != 0) {
+      g_python_sigint = current;
+      return;
+    }
+    g_python_sigint = current;
+    struct sigaction forward = current;
+    forward.sa_handler = forwardInterrupt;
+    ::sigaction(SIGINT, &forward, nullptr);
+  }
+  ~InterruptForwarding() {
+    if (--g_forwarding > 0) return;
+    struct sigaction current {};
+    ::sigaction(SIGINT, nullptr, &current);
+    if (current.sa_handler == forwardInterrupt) ::sigaction(SIGINT, &g_python_sigint, nullptr);
+  }
+  InterruptForwarding(const InterruptForwarding&) = delete;
+  InterruptForwarding& operator=(const InterruptForwarding&) = delete;
+};
+
 struct ConfigHandle {
   sc::ScenarioConfig config;
   // A configuration with the defaults of a built-in scenario (InputError listing them when unknown).
@@ -193,32 +255,90 @@ class SimulationHandle {
     if (evaluation.enabled) evaluation_ = sc::EvaluationMetrics::of(*simulation_, evaluation);
   }
 
-  // Runs `periods` control periods with the GIL released; a signal (Ctrl-C) is seen after the period
-  // in progress, which finishes first, so the simulation stays usable.
+  // Runs `periods` control periods with the GIL released. Ctrl-C is seen after the period in
+  // progress, which finishes first, so the simulation stays usable; a period that runs longer (a
+  // large swarm) stops within about a second as the executables' do, and the simulation is then
+  // marked: its state is not a whole period's, so only reset() makes it advance again.
   void advance(int periods) {
+    const Busy busy(*this, "advance");
     if (periods < 0) throw swarm::InputError("periods = " + std::to_string(periods) + ": allowed >= 0");
+    if (!broken_.empty())
+      throw std::runtime_error("this Simulation " + broken_ + ": its state is not that of a whole control period; "
+                               "reset() it (or make a new one) to advance");
+    const InterruptForwarding forwarding;
     for (int k = 0; k < periods; ++k) {
+      bool stopped = false;
       {
         py::gil_scoped_release release;
-        simulation_->advance();
+        try {
+          simulation_->advance();
+        } catch (const swarm::StopRequested&) {
+          stopped = true;
+        }
       }
+      if (stopped) {
+        broken_ = "was interrupted at t = " + swarm::formatNumber(simulation_->state().time_s) +
+                  " s in the middle of a control period";
+        swarm::stopRequest().store(0);
+        if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+        throw std::runtime_error("the control period was stopped by a signal; this Simulation " + broken_);
+      }
+      swarm::stopRequest().store(0);  // a signal Python handles itself (or ignores) leaves no stop behind
       if (PyErr_CheckSignals() != 0) throw py::error_already_set();
     }
   }
 
+  // One Simulation, one thread at a time: advance releases the GIL, so another Python thread could
+  // otherwise step, reset or change it mid-period (which aborted the interpreter). Reads from the
+  // advancing thread itself (a Python law looking at the simulation) stay allowed.
+  void requireIdle(const char* what, bool changes) const {
+    if (busy_ == nullptr) return;
+    const bool same_thread = busy_thread_ == std::this_thread::get_id();
+    if (!changes && same_thread) return;
+    if (same_thread)
+      throw std::runtime_error(std::string("Simulation.") + what + ": called from inside " + busy_ +
+                               " of this very Simulation (a controller cannot advance, reset or change its own simulation)");
+    throw std::runtime_error(std::string("Simulation.") + what + ": this Simulation is busy in " + busy_ +
+                             " on another thread; one Simulation is used by one thread at a time (give each thread "
+                             "its own, or wait for " + busy_ + " to return)");
+  }
+
+  // Marks the simulation busy while an operation that runs the loop (and so maybe a Python law)
+  // or changes the state is under way; set and cleared under the GIL.
+  class Busy {
+   public:
+    Busy(SimulationHandle& handle, const char* what) : handle_(handle) {
+      handle_.requireIdle(what, true);
+      handle_.busy_ = what;
+      handle_.busy_thread_ = std::this_thread::get_id();
+    }
+    ~Busy() { handle_.busy_ = nullptr; }
+    Busy(const Busy&) = delete;
+    Busy& operator=(const Busy&) = delete;
+
+   private:
+    SimulationHandle& handle_;
+  };
+
   void setController(py::object fn) {
+    const Busy busy(*this, "set_controller");
     setLaw(fn);
     law_ = fn;
   }
 
   // After a reset: the new simulation gets the law the old one had.
   void reset() {
+    const Busy busy(*this, "reset");
     build();
+    broken_.clear();
     if (!law_.is_none()) setLaw(law_);
   }
 
   template <class Matrix>
-  py::array view(const Matrix& m) const { return readOnlyView(m, keeper(simulation_)); }
+  py::array view(const Matrix& m) const {
+    requireIdle("a state view", false);
+    return readOnlyView(m, keeper(simulation_));
+  }
 
  private:
   void setLaw(py::object fn) {
@@ -238,9 +358,13 @@ class SimulationHandle {
   }
 
  public:
-  py::dict grid() const { return gridInfo(simulation_->model().grid); }
+  py::dict grid() const {
+    requireIdle("grid", false);
+    return gridInfo(simulation_->model().grid);
+  }
 
   py::dict metrics() {  // the metrics.csv row now
+    requireIdle("metrics", false);
     const std::vector<std::string> columns = sc::RunRecorder::metricsColumns(*simulation_, evaluation_.get());
     std::vector<double> values(columns.size());
     sc::RunRecorder::metricsValues(*simulation_, evaluation_.get(), values.data());
@@ -251,6 +375,7 @@ class SimulationHandle {
   }
 
   py::dict profile() const {
+    requireIdle("profile", false);
     const sc::StageProfile& p = simulation_->profile();
     py::dict d;
     d["kde"] = p.kde;
@@ -266,21 +391,38 @@ class SimulationHandle {
   }
 
   py::array render(const std::string& layout, int width, int height) {
+    requireIdle("render", false);
+    const swarm::render::Layout panels = swarm::render::parseLayout(layout);
+    const sc::RenderParams& options = config_.params<sc::RenderParams>();
+    sc::checkPanels(panels, options.local_robot, simulation_->model().robots, simulation_->estimatorTraits().local_estimates,
+                    simulation_->model().parts.estimator);
     if (!renderer_ || renderer_->width() != width || renderer_->height() != height)
       renderer_ = std::make_unique<swarm::render::Renderer>(width, height);
     const swarm::render::Image& image =
-        renderer_->renderFrame(sc::RunRecorder::snapshot(*simulation_, config_.params<sc::RenderParams>()),
-                               swarm::render::parseLayout(layout));
+        renderer_->renderFrame(sc::RunRecorder::snapshot(*simulation_, options), panels);
     py::array_t<std::uint8_t> out({image.height, image.width, 3});
     std::memcpy(out.mutable_data(), image.rgb.data(), image.rgb.size());
     return out;
   }
 
-  sc::Simulation& simulation() { return *simulation_; }
-  const sc::Simulation& simulation() const { return *simulation_; }
+  // For reads (views, figures); changes go through change() and Busy, refused while another runs.
+  const sc::Simulation& simulation() const {
+    requireIdle("a state read", false);
+    return *simulation_;
+  }
+  // A change between periods (set_target, freeze_robot), busy while it runs: set_target recomputes
+  // the targets, so a Python law runs in it.
+  template <class Change>
+  void change(const char* what, Change&& change) {
+    const Busy busy(*this, what);
+    change(*simulation_);
+  }
   sc::ScenarioConfig& config() { return config_; }
 
  private:
+  const char* busy_ = nullptr;  // the operation under way ("advance", ...), null when idle
+  std::thread::id busy_thread_;
+  std::string broken_;  // why the simulation cannot advance until reset ("" when it can)
   sc::ScenarioConfig config_;
   SimulationPtr simulation_;
   py::object law_ = py::none();  // what set_controller was given last: reset keeps it
@@ -290,6 +432,22 @@ class SimulationHandle {
 
 std::string toText(const py::handle& value) {
   if (py::isinstance<py::bool_>(value)) return value.cast<bool>() ? "true" : "false";
+  // NumPy values (np.int64, np.float32, np.bool_, arrays) are not Python ints, floats or bools: read
+  // by their kind, a float at its own precision's shortest text (np.float32(0.1) is "0.1").
+  if (py::hasattr(value, "dtype") && py::hasattr(value, "ndim")) {
+    const std::string kind = py::str(value.attr("dtype").attr("kind"));
+    if (kind == "c")
+      throw swarm::InputError("a complex value (" + std::string(py::repr(value)) + ") is not a real number");
+    if (value.attr("ndim").cast<int>() > 0) {
+      std::string text;
+      for (const auto& item : value) text += (text.empty() ? "" : ",") + toText(item);
+      return text;
+    }
+    if (kind == "b") return value.attr("item")().cast<bool>() ? "true" : "false";
+    if (kind == "i" || kind == "u" || kind == "f" || kind == "U") return py::str(value);
+  }
+  if (PyComplex_Check(value.ptr()))
+    throw swarm::InputError("a complex value (" + std::string(py::repr(value)) + ") is not a real number");
   if (py::isinstance<py::str>(value)) return value.cast<std::string>();
   if (py::isinstance<py::int_>(value)) return std::string(py::str(value));
   if (py::isinstance<py::float_>(value)) {
@@ -386,14 +544,21 @@ PYBIND11_MODULE(_swarmfield, m) {
   py::register_exception_translator([](std::exception_ptr p) {
     try {
       if (p) std::rethrow_exception(p);
-    } catch (const swarm::InputError& e) {
-      PyErr_SetString(PyExc_ValueError, e.what());
+    } catch (const swarm::InputError& e) {  // messages may quote input: valid UTF-8 with escapes, as Python needs
+      PyErr_SetString(PyExc_ValueError, swarm::printableText(e.what()).c_str());
     } catch (const swarm::ContractError& e) {
-      PyErr_SetString(PyExc_RuntimeError, (std::string("internal error (a bug, please report it): ") + e.what()).c_str());
+      PyErr_SetString(PyExc_RuntimeError,
+                      ("internal error (a bug, please report it): " + swarm::printableText(e.what())).c_str());
     } catch (const sc::NumericalFault& e) {
-      PyErr_SetString(numerical_fault.ptr(), e.what());
+      PyErr_SetString(numerical_fault.ptr(), swarm::printableText(e.what()).c_str());
     } catch (const ControllerError& e) {
-      PyErr_SetString(controller_error.ptr(), e.what());
+      PyErr_SetString(controller_error.ptr(), swarm::printableText(e.what()).c_str());
+    } catch (const py::builtin_exception&) {
+      throw;  // pybind11's own (TypeError, ...): its translator
+    } catch (const std::bad_alloc&) {
+      throw;  // MemoryError
+    } catch (const std::runtime_error& e) {
+      PyErr_SetString(PyExc_RuntimeError, swarm::printableText(e.what()).c_str());
     }
   });
 
@@ -421,6 +586,7 @@ PYBIND11_MODULE(_swarmfield, m) {
       .def(py::init<const ConfigHandle&>())
       .def("advance", &SimulationHandle::advance, py::arg("periods") = 1)
       .def("reset", [](SimulationHandle& s, py::object seed) {
+        s.requireIdle("reset", true);
         if (!seed.is_none()) sc::setParameter(s.config(), "seed", toText(seed), "reset");
         s.reset();
       }, py::arg("seed") = py::none())
@@ -443,14 +609,19 @@ PYBIND11_MODULE(_swarmfield, m) {
       .def("metrics", &SimulationHandle::metrics)
       .def("profile", &SimulationHandle::profile)
       .def("positions_hash", [](SimulationHandle& s) { return std::to_string(swarm::hashArray(s.simulation().state().positions_m)); })
-      .def("set_target", [](SimulationHandle& s, py::array_t<double, py::array::c_style | py::array::forcecast> a) {
+      .def("set_target", [](SimulationHandle& s, py::object target) {
+        s.requireIdle("set_target", true);
+        const RealArray a = realArray(target, "set_target");
+        if (!a) throw swarm::InputError("set_target: expected a 2-D array of numbers (ny x nx)");
         if (a.ndim() != 2)
           throw swarm::InputError("set_target: expected a 2-D array (ny x nx), got " + std::to_string(a.ndim()) + " dimensions");
         swarm::GridField raw(a.shape(0), a.shape(1));
         std::memcpy(raw.data(), a.data(), static_cast<std::size_t>(raw.size()) * sizeof(double));
-        s.simulation().setTarget(raw, "set_target");
+        s.change("set_target", [&](sc::Simulation& simulation) { simulation.setTarget(raw, "set_target"); });
       })
-      .def("freeze_robot", [](SimulationHandle& s, int index) { s.simulation().freezeRobot(index); })
+      .def("freeze_robot", [](SimulationHandle& s, int index) {
+        s.change("freeze_robot", [&](sc::Simulation& simulation) { simulation.freezeRobot(index); });
+      })
       .def("set_controller", &SimulationHandle::setController)
       .def("render", &SimulationHandle::render, py::arg("layout"), py::arg("width"), py::arg("height"));
 
@@ -498,7 +669,9 @@ PYBIND11_MODULE(_swarmfield, m) {
     }
     return out;
   });
-  m.def("_positions_hash", [](py::array_t<double, py::array::c_style | py::array::forcecast> a) {
+  m.def("_positions_hash", [](py::object positions) {
+    const RealArray a = realArray(positions, "positions_hash");
+    if (!a) throw swarm::InputError("positions_hash: expected an array of numbers");
     return std::to_string(swarm::hashBytes(a.data(), static_cast<std::size_t>(a.size()) * sizeof(double)));
   });
 }

@@ -375,3 +375,90 @@ def test_run_writes_a_replay_when_asked_and_the_same_run(tmp_path):
     csv = np.loadtxt(tmp_path / "with" / "metrics.csv", delimiter=",", skiprows=1)
     assert rows.shape == csv.shape
     assert np.allclose(rows, csv, rtol=1e-6, atol=1e-6)  # the CSV has 6 decimals for t and limited_fraction
+
+
+# --- issue 25: no crash, no hang and no silent wrong result from Python -------------------------------
+
+def test_a_radius_box2d_cannot_hold_is_a_value_error_not_an_abort():
+    with pytest.raises(ValueError, match="Box2D computes in float"):
+        sf.Simulation(robots=5, radius=1e-40)
+    with pytest.raises(ValueError, match="robot mass"):
+        sf.Simulation(robots=5, mass=1e-300)
+
+
+def test_one_simulation_is_used_by_one_thread_at_a_time():
+    # advance releases the GIL: another thread stepping, resetting or reading the same simulation
+    # aborted the interpreter. It raises; the advancing thread itself (its law) may still read.
+    sim = sf.Simulation(small(plant="ideal"))
+    inside, release, block, seen = threading.Event(), threading.Event(), {"on": False}, []
+
+    def law(positions, p_hat, p_star, grid):
+        if block["on"]:
+            seen.append(sim.time)  # the advancing thread reads its own simulation
+            inside.set()
+            release.wait(10)
+        return np.zeros((len(positions), 2))
+
+    sim.set_controller(law)
+    block["on"] = True
+    worker = threading.Thread(target=sim.advance, args=(1,))
+    worker.start()
+    assert inside.wait(10)
+    calls = {"advance": lambda: sim.advance(1), "reset": sim.reset, "positions": lambda: sim.positions,
+             "time": lambda: sim.time, "metrics": sim.metrics, "set_target": lambda: sim.set_target(np.ones((64, 64))),
+             "freeze_robot": lambda: sim.freeze_robot(0), "set_controller": lambda: sim.set_controller(None)}
+    try:
+        for name, call in calls.items():
+            with pytest.raises(RuntimeError, match="busy in advance on another thread"):
+                call()
+    finally:
+        release.set()
+        worker.join()
+    block["on"] = False
+    assert seen == [0.0] and sim.steps == 1
+    sim.advance(1)  # free again
+    assert sim.steps == 2
+
+    def advances_itself(positions, *rest):
+        sim.advance(1)
+        return np.zeros((len(positions), 2))
+
+    with pytest.raises(sf.ControllerError, match="a controller cannot advance, reset or change its own simulation"):
+        sim.set_controller(advances_itself)  # it runs once at once, inside set_controller
+    sim.advance(1)  # the previous law stays
+
+
+def test_ctrl_c_stops_a_long_period_as_the_executables_do():
+    # A period of seconds (half a million robots, a kernel as wide as the arena) ran to its end
+    # before KeyboardInterrupt: 11 s at 200,000 Box2D robots. The estimate stops within its grace
+    # (0.25 s) instead, and the simulation says it stopped midway until reset.
+    started = time.monotonic()
+    sim = sf.Simulation(plant="ideal", robots=500000, bandwidth=0.25, duration=10.0,
+                        **{"kde-method": "truncated", "evaluation-metrics": False})
+    estimate_s = time.monotonic() - started  # building made one estimate, a period's work
+    if estimate_s < 1.5:
+        pytest.skip(f"an estimate takes {estimate_s:.2f} s here: too fast to tell a stop from a finished period")
+    threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
+    t0 = time.monotonic()
+    with pytest.raises(KeyboardInterrupt):
+        sim.advance(1)
+    elapsed = time.monotonic() - t0
+    assert elapsed < min(1.3, 0.3 + 0.5 * estimate_s), (elapsed, estimate_s)
+    with pytest.raises(RuntimeError, match="interrupted at t = 0.02 s in the middle of a control period"):
+        sim.advance(1)
+
+
+def test_numpy_values_are_read_by_their_kind_and_complex_ones_are_refused():
+    config = sf.Config(robots=np.int64(300), alpha=np.float32(0.05), trajectory=np.bool_(True), seed=np.uint8(3),
+                       **{"figure-times": np.array([0.0, 2.5])})
+    assert config["robots"] == 300 and config["alpha"] == 0.05 and config["trajectory"] is True
+    assert config["seed"] == 3 and config["figure-times"] == "0.0,2.5"
+    for value in (1 + 2j, np.complex128(1)):
+        with pytest.raises(ValueError, match="complex value"):
+            sf.Config(alpha=value)
+    sim = sf.Simulation(small(plant="ideal"))
+    with pytest.raises(sf.ControllerError, match="complex values"):  # a list of complex: no silent cast
+        sim.set_controller(lambda pos, *rest: [[1j, 0.0]] * len(pos))
+    with pytest.raises(ValueError, match="set_target: complex values"):
+        sim.set_target(np.ones((64, 64), dtype=complex))
+    sim.set_target(np.ones((64, 64), dtype=np.float32))  # real of any width is fine
