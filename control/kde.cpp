@@ -4,11 +4,14 @@
 // reflected kernels. The fast path exploits that and truncates each 1-D kernel.
 #include <swarm/control/kde.hpp>
 
+#include <swarm/common/lanes.hpp>
 #include <swarm/common/parallel.hpp>
 #include <swarm/common/stop.hpp>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <numbers>
 #include <string>
 
@@ -39,58 +42,110 @@ double clampToArena(double v, double extent_m, Eigen::Index robot) {
   return std::clamp(v, 0.0, extent_m);
 }
 
-// Adds exp(-u^2/2), u = (c_k - centre)/h, for cells k in [lo, hi] into w[k - first]. The
-// Gaussian on a uniform grid obeys g_{k+1} = g_k r_k, r_{k+1} = r_k q with q = exp(-d^2),
-// d = dx/h, so three exps serve the whole window instead of one per cell.
-void addGaussianRun(double centre_m, double dx_m, double h_m, int lo, int hi, int first,
-                    double* w) {
-  if (lo > hi) return;
-  const double d = dx_m / h_m;
-  const double u0 = ((lo + 0.5) * dx_m - centre_m) / h_m;
-  double g = std::exp(-0.5 * u0 * u0);
-  double r = std::exp(-u0 * d - 0.5 * d * d);
-  const double q = std::exp(-d * d);
-  for (int k = lo; k <= hi; ++k) {
-    w[k - first] += g;
-    g *= r;
-    r *= q;
+// One axis of the reflected kernel: n cells of dx over [0, extent], bandwidth h, cut at reach.
+struct AxisKernel {
+  double dx_m, extent_m, h_m, reach_m;
+  int n;
+  double d;          // dx / h
+  const double* q;   // q[m] = exp(-(m d)^2 / 2) for m < longestRun(), a multiple of 8
+
+  // The cells [lo, hi] of the unbounded axis (cell k centred at (k + 1/2) dx) within reach of x,
+  // kept within the arena and its two mirror images, [-n, 2n).
+  void runWithin(double x_m, int& lo, int& hi) const {
+    lo = std::max(-n, static_cast<int>(std::ceil((x_m - reach_m) / dx_m - 0.5)));
+    hi = std::min(2 * n - 1, static_cast<int>(std::floor((x_m + reach_m) / dx_m - 0.5)));
+  }
+};
+
+// The most cells runWithin() gives (one more for the rounding of its two ends), rounded up to 8.
+int longestRun(double reach_m, double d_m, int n) {
+  const double cells = std::min<double>(3.0 * n, std::floor(2.0 * reach_m / d_m) + 2.0);  // in double: no int overflow
+  return (static_cast<int>(cells) + 7) / 8 * 8;
+}
+
+// The samples whose kernels are built together: the exps of four are one vector's.
+constexpr int kKernelLanes = 4;
+
+// The reflected 1-D kernels (unnormalised) of `count` <= kKernelLanes samples: row j (rows + j *
+// stride) gets the weights of its cells [lo, hi], those within reach of sample j, and zeros over the
+// rest of the tiles of `tile` cells that [lo, hi] reaches, tiles t0[j] to t1[j] (none if t1 < t0).
+// The three images of a sample (x, -x, 2L - x) are the method of images for reflecting walls, and
+// cell k's mirror images are cells -1 - k and 2n - 1 - k of the unbounded axis (their centres are
+// those of k reflected in the walls): so one run over the cells within reach of x, unbounded, is
+// folded back into the arena, the part beyond each wall onto its mirror cells. Along the run,
+// exp(-(u0 + m d)^2 / 2) = exp(-u0^2 / 2) exp(-u0 d)^m q[m], u0 the first cell's offset in
+// bandwidths: two exps per sample (one vector of four for four samples), then four cells per two
+// multiplies. ext: kKernelLanes runs of `ext_stride` >= longestRun() doubles, scratch.
+__attribute__((target_clones("avx2", "default")))
+void fillReflectedWeights(const AxisKernel& a, int count, const double* x_m, double* rows, std::size_t stride,
+                          int tile, double* ext, std::size_t ext_stride, int* t0, int* t1) {
+  int run_lo[kKernelLanes] = {0, 0, 0, 0}, run_hi[kKernelLanes] = {-1, -1, -1, -1};
+  Lanes u0 = {0.0, 0.0, 0.0, 0.0};
+  for (int j = 0; j < count; ++j) {
+    a.runWithin(x_m[j], run_lo[j], run_hi[j]);
+    u0[j] = ((run_lo[j] + 0.5) * a.dx_m - x_m[j]) / a.h_m;
+  }
+  const Lanes g_arg = -0.5 * u0 * u0, e_arg = -u0 * a.d;
+  Lanes g, e;
+  expLanes(g_arg, g);
+  expLanes(e_arg, e);
+  const int n = a.n;
+  const Lanes zero = {0.0, 0.0, 0.0, 0.0};
+  for (int j = 0; j < count; ++j) {
+    const int lo_e = run_lo[j], hi_e = run_hi[j];
+    const int lo = std::max(lo_e, 0), hi = std::min(hi_e, n - 1);
+    double* const row = rows + j * stride;
+    t0[j] = lo / tile;
+    t1[j] = lo <= hi ? hi / tile : t0[j] - 1;
+    if (t1[j] < t0[j]) continue;  // no cell within reach (a bandwidth far below the cells)
+    // The first and last tile zeroed, the run written over them (the ones between it covers).
+    for (int c = 0; c < tile; c += 4) {
+      storeLanes(row + t0[j] * tile + c, zero);
+      storeLanes(row + t1[j] * tile + c, zero);
+    }
+    // A run inside the arena is written in place, else into the scratch, then copied and folded.
+    double* const w = lo_e >= 0 && hi_e < n ? row + lo_e : ext + j * ext_stride;
+    // Two chains of powers, eight cells a step, the last vector's cells stored one by one. The lanes
+    // past the run's end may overflow (a coarse grid's e is huge): never stored.
+    const double e1 = e[j], e2 = e1 * e1, e3 = e2 * e1, e4 = e2 * e2, e8 = e4 * e4;
+    Lanes p0 = {g[j], g[j] * e1, g[j] * e2, g[j] * e3};
+    Lanes p1 = p0 * e4;
+    const int cells = hi_e - lo_e + 1;
+    int m = 0;
+    for (; m + 8 <= cells; m += 8) {
+      Lanes q0, q1;
+      loadLanes(a.q + m, q0);
+      loadLanes(a.q + m + 4, q1);
+      storeLanes(w + m, p0 * q0);
+      storeLanes(w + m + 4, p1 * q1);
+      p0 *= e8;
+      p1 *= e8;
+    }
+    if (m + 4 <= cells) {
+      Lanes q0;
+      loadLanes(a.q + m, q0);
+      storeLanes(w + m, p0 * q0);
+      p0 = p1;
+      m += 4;
+    }
+    if (m < cells) {
+      Lanes q0;
+      loadLanes(a.q + m, q0);
+      const Lanes last = p0 * q0;
+      for (int k = 0; k < cells - m; ++k) w[m + k] = last[k];
+    }
+    if (w != row + lo_e)
+      for (int k = lo; k <= hi; ++k) row[k] = w[k - lo_e];
+    // The run beyond each wall onto the mirror cells inside [lo, hi].
+    for (int k = std::max(lo_e, -1 - hi); k <= std::min(-1, -1 - lo); ++k) row[-1 - k] += w[k - lo_e];
+    for (int k = std::max(n, 2 * n - 1 - hi); k <= std::min(hi_e, 2 * n - 1 - lo); ++k)
+      row[2 * n - 1 - k] += w[k - lo_e];
   }
 }
 
-// The reflected 1-D kernel (unnormalised) of one sample at x_m on an axis of n cells over
-// [0, extent_m], truncated at `reach_m`. Writes the weights of cells [first, first + len).
-int fillReflectedWeights(double x_m, double dx_m, int n, double extent_m, double h_m,
-                         double reach_m, double* w, int& first) {
-  const auto cellsWithin = [&](double centre_m, int& lo, int& hi) {
-    lo = std::max(0, static_cast<int>(std::ceil((centre_m - reach_m) / dx_m - 0.5)));
-    hi = std::min(n - 1, static_cast<int>(std::floor((centre_m + reach_m) / dx_m - 0.5)));
-  };
-  int lo = 0, hi = -1;
-  cellsWithin(x_m, lo, hi);
-  // The sample is inside the arena, so its own window is never empty and covers the windows
-  // of both mirror images (they reach only cells between the wall and the sample's reach).
-  first = lo;
-  const int len = hi - lo + 1;
-  std::fill(w, w + len, 0.0);
-  addGaussianRun(x_m, dx_m, h_m, lo, hi, first, w);
-  // A mirror image reaches into the arena only when the sample is within reach of that wall (most
-  // samples are not: skipping them saves the window arithmetic, and the runs would be empty).
-  if (x_m < reach_m) {
-    int ilo = 0, ihi = -1;
-    cellsWithin(-x_m, ilo, ihi);
-    addGaussianRun(-x_m, dx_m, h_m, std::max(ilo, lo), std::min(ihi, hi), first, w);
-  }
-  if (x_m > extent_m - reach_m) {
-    int ilo = 0, ihi = -1;
-    cellsWithin(2.0 * extent_m - x_m, ilo, ihi);
-    addGaussianRun(2.0 * extent_m - x_m, dx_m, h_m, std::max(ilo, lo), std::min(ihi, hi), first, w);
-  }
-  return len;
-}
-
-// window[ky * stride + kx] += wy[ky] * wx[kx]: one robot's separable kernel into its window
-// (scratch and output never alias). Cloned for AVX2 and dispatched at load time: the same
-// multiplies and adds in the same order (no FMA), so results are bitwise those of the SSE2 build.
+// window[ky * stride + kx] += wy[ky] * wx[kx] (scratch and output never alias): the binned y pass.
+// Cloned for AVX2 and dispatched at load time: the same multiplies and adds in the same order (no
+// FMA), so results are bitwise those of the SSE2 build.
 __attribute__((target_clones("avx2", "default")))
 void addOuterProduct(const double* __restrict__ wy, int nwy, const double* __restrict__ wx, int nwx,
                      double* __restrict__ window, int stride) {
@@ -100,6 +155,48 @@ void addOuterProduct(const double* __restrict__ wy, int nwy, const double* __res
     for (int kx = 0; kx < nwx; ++kx) row[kx] += wyk * wx[kx];
   }
 }
+
+// The truncated sum in register tiles of kTileRows x kTileCols cells: every robot of a block whose
+// window reaches a tile adds its weights there while the tile's sums stay in registers, instead of
+// one load and one store of the grid per multiply-add. Each cell still adds the robots in index
+// order, and a robot whose window misses a cell of the tile adds wy * 0 = +0 there (its padded
+// weights are zero), which leaves a sum of non-negative terms bitwise unchanged: the result is that
+// of one robot's outer product after another.
+constexpr int kTileRows = 4;
+constexpr int kTileCols = 8;
+
+// tile[r * stride + c] += sum over robots j in `robots` (a bit set, summed in ascending j) of
+// wy_j[r] * wx_j[c], r < kTileRows, c < kTileCols; robot j's weights start at wy + j * wy_stride and
+// wx + j * wx_stride.
+__attribute__((target_clones("avx2", "default")))
+void accumulateTile(const double* __restrict__ wy, int wy_stride, const double* __restrict__ wx, int wx_stride,
+                    std::uint64_t robots, double* __restrict__ tile, int stride) {
+  Lanes acc[kTileRows][2];
+  for (int r = 0; r < kTileRows; ++r) {
+    std::memcpy(&acc[r][0], tile + static_cast<std::ptrdiff_t>(r) * stride, sizeof(Lanes));
+    std::memcpy(&acc[r][1], tile + static_cast<std::ptrdiff_t>(r) * stride + 4, sizeof(Lanes));
+  }
+  while (robots != 0) {
+    const int j = __builtin_ctzll(robots);
+    robots &= robots - 1;
+    const double* const y = wy + static_cast<std::ptrdiff_t>(j) * wy_stride;
+    const double* const x = wx + static_cast<std::ptrdiff_t>(j) * wx_stride;
+    Lanes x0, x1;
+    std::memcpy(&x0, x, sizeof(Lanes));
+    std::memcpy(&x1, x + 4, sizeof(Lanes));
+    for (int r = 0; r < kTileRows; ++r) {
+      const double yr = y[r];
+      acc[r][0] += yr * x0;
+      acc[r][1] += yr * x1;
+    }
+  }
+  for (int r = 0; r < kTileRows; ++r) {
+    std::memcpy(tile + static_cast<std::ptrdiff_t>(r) * stride, &acc[r][0], sizeof(Lanes));
+    std::memcpy(tile + static_cast<std::ptrdiff_t>(r) * stride + 4, &acc[r][1], sizeof(Lanes));
+  }
+}
+
+int roundUp(int n, int multiple) { return (n + multiple - 1) / multiple * multiple; }
 
 void applyPositiveFloor(const Grid& grid, GridField& density) {
   const double floor = kFloorFractionOfUniform / (grid.width_m * grid.height_m);
@@ -153,6 +250,8 @@ constexpr int kTruncatedMaxChunks = 8;
 // Binned: robots per binning chunk, and the most chunks (each holds its own bin grid).
 constexpr long long kBinnedRobotsPerChunk = 32768;
 constexpr int kBinnedMaxChunks = 4;
+// Truncated: robots per block (their weights are summed tile by tile; a tile's robots are a 64-bit set).
+constexpr int kBlockRobots = 64;
 // Rows of the output per chunk in the convolution and reduction passes (independent rows).
 constexpr int kRowsPerChunk = 8;
 
@@ -226,10 +325,31 @@ KernelDensityEstimator::KernelDensityEstimator(const Grid& grid, double bandwidt
   truncated_chunks_ = chunkCount(max_robots, kTruncatedRobotsPerChunk, kTruncatedMaxChunks);
   const bool may_truncate = options.method != KdeMethod::Binned;
   const int t_chunks = may_truncate ? truncated_chunks_ : 0;
-  scratch_x_.assign(static_cast<std::size_t>(std::max(1, t_chunks) * grid.nx), 0.0);
-  scratch_y_.assign(static_cast<std::size_t>(std::max(1, t_chunks) * grid.ny), 0.0);
-  partial_grids_.assign(
-      static_cast<std::size_t>(std::max(0, t_chunks - 1)) * grid.nx * grid.ny, 0.0);
+  if (t_chunks > 0) {
+    nx_pad_ = roundUp(grid.nx, kTileCols);
+    ny_pad_ = roundUp(grid.ny, kTileRows);
+    tiles_x_ = nx_pad_ / kTileCols;
+    tiles_y_ = ny_pad_ / kTileRows;
+    const auto per_chunk = [&](std::size_t count) { return static_cast<std::size_t>(t_chunks) * count; };
+    block_x_.assign(per_chunk(2 * kBlockRobots), 0.0);
+    block_wx_.assign(per_chunk(static_cast<std::size_t>(kBlockRobots) * nx_pad_), 0.0);
+    block_wy_.assign(per_chunk(static_cast<std::size_t>(kBlockRobots) * ny_pad_), 0.0);
+    // Per axis: the run factors q[m] and, per chunk, kKernelLanes runs of scratch.
+    run_x_ = longestRun(reach_m, grid.dx(), grid.nx);
+    run_y_ = longestRun(reach_m, grid.dy(), grid.ny);
+    const auto factors = [&](double d_m, int count, std::vector<double>& q) {
+      const double d = d_m / bandwidth_m;
+      q.resize(static_cast<std::size_t>(count));
+      for (int m = 0; m < count; ++m) q[static_cast<std::size_t>(m)] = std::exp(-0.5 * (m * d) * (m * d));
+    };
+    factors(grid.dx(), run_x_, run_factors_x_);
+    factors(grid.dy(), run_y_, run_factors_y_);
+    run_scratch_.assign(per_chunk(static_cast<std::size_t>(kKernelLanes) * (run_x_ + run_y_)), 0.0);
+    tile_sets_.assign(per_chunk(static_cast<std::size_t>(tiles_x_) + tiles_y_), 0);
+    // Chunk 0 sums straight into the result when the grid needs no padding.
+    const bool padded = nx_pad_ != grid.nx || ny_pad_ != grid.ny;
+    partial_grids_.assign(static_cast<std::size_t>(t_chunks - (padded ? 0 : 1)) * nx_pad_ * ny_pad_, 0.0);
+  }
   chunk_counts_.assign(static_cast<std::size_t>(std::max(kTruncatedMaxChunks, kBinnedMaxChunks)), 0);
   if (methodFor(max_robots) == KdeMethod::Binned || options.method == KdeMethod::Binned)
     buildBinnedKernels();
@@ -395,21 +515,64 @@ void KernelDensityEstimator::estimateTruncated(const PointArray& positions_m,
                                                GridField& density_out,
                                                const std::vector<unsigned char>* active,
                                                Eigen::Index& counted) {
+  if (block_wx_.empty())
+    throw ContractError("KDE: truncated estimate on an estimator whose scratch was not built for it");
   const Eigen::Index n = positions_m.rows();
   const int chunks = chunkCount(n, kTruncatedRobotsPerChunk, kTruncatedMaxChunks);
-  const int cells = grid_.nx * grid_.ny;
   const double reach_m = kernelReach(bandwidth_m_, grid_);
-  const double dx = grid_.dx(), dy = grid_.dy();
-  density_out.setZero();
+  const AxisKernel axis_x{grid_.dx(), grid_.width_m, bandwidth_m_, reach_m, grid_.nx, grid_.dx() / bandwidth_m_,
+                          run_factors_x_.data()};
+  const AxisKernel axis_y{grid_.dy(), grid_.height_m, bandwidth_m_, reach_m, grid_.ny, grid_.dy() / bandwidth_m_,
+                          run_factors_y_.data()};
+  const bool padded = nx_pad_ != grid_.nx || ny_pad_ != grid_.ny;
+  const std::size_t padded_cells = static_cast<std::size_t>(nx_pad_) * ny_pad_;
+  const auto partial = [&](int c) {
+    if (!padded && c == 0) return density_out.data();
+    return partial_grids_.data() + static_cast<std::size_t>(c - (padded ? 0 : 1)) * padded_cells;
+  };
   const PhaseStopCheck stop("the density estimate");
   std::atomic<bool> abandoned{false};
   const auto chunk = [&](int c) {
     const Eigen::Index begin = n * c / chunks, end = n * (c + 1) / chunks;
-    double* const out = c == 0 ? density_out.data()
-                               : partial_grids_.data() + static_cast<std::size_t>(c - 1) * cells;
-    if (c != 0) std::fill(out, out + cells, 0.0);
-    double* const wx = scratch_x_.data() + static_cast<std::size_t>(c) * grid_.nx;
-    double* const wy = scratch_y_.data() + static_cast<std::size_t>(c) * grid_.ny;
+    double* const out = partial(c);
+    std::fill(out, out + padded_cells, 0.0);
+    double* const bx = block_x_.data() + static_cast<std::size_t>(c) * 2 * kBlockRobots;
+    double* const by = bx + kBlockRobots;
+    double* const wx = block_wx_.data() + static_cast<std::size_t>(c) * kBlockRobots * nx_pad_;
+    double* const wy = block_wy_.data() + static_cast<std::size_t>(c) * kBlockRobots * ny_pad_;
+    double* const run_x = run_scratch_.data() + static_cast<std::size_t>(c) * kKernelLanes * (run_x_ + run_y_);
+    double* const run_y = run_x + static_cast<std::size_t>(kKernelLanes) * run_x_;
+    std::uint64_t* const set_x = tile_sets_.data() + static_cast<std::size_t>(c) * (tiles_x_ + tiles_y_);
+    std::uint64_t* const set_y = set_x + tiles_x_;
+    int in_block = 0;
+    // The block's weights (each robot joins the sets of the tiles its window reaches), then every
+    // tile sums the robots in both its row's and its column's set.
+    const auto flushBlock = [&] {
+      std::fill(set_x, set_x + tiles_x_ + tiles_y_, 0);
+      for (int j0 = 0; j0 < in_block; j0 += kKernelLanes) {
+        const int count = std::min(kKernelLanes, in_block - j0);
+        int tx0[kKernelLanes], tx1[kKernelLanes], ty0[kKernelLanes], ty1[kKernelLanes];
+        fillReflectedWeights(axis_x, count, bx + j0, wx + static_cast<std::size_t>(j0) * nx_pad_, nx_pad_, kTileCols,
+                             run_x, run_x_, tx0, tx1);
+        fillReflectedWeights(axis_y, count, by + j0, wy + static_cast<std::size_t>(j0) * ny_pad_, ny_pad_, kTileRows,
+                             run_y, run_y_, ty0, ty1);
+        for (int q = 0; q < count; ++q) {
+          const std::uint64_t bit = std::uint64_t{1} << (j0 + q);
+          for (int t = tx0[q]; t <= tx1[q]; ++t) set_x[t] |= bit;
+          for (int t = ty0[q]; t <= ty1[q]; ++t) set_y[t] |= bit;
+        }
+      }
+      for (int ty = 0; ty < tiles_y_; ++ty) {
+        if (set_y[ty] == 0) continue;
+        for (int tx = 0; tx < tiles_x_; ++tx) {
+          const std::uint64_t robots = set_y[ty] & set_x[tx];
+          if (robots == 0) continue;
+          accumulateTile(wy + ty * kTileRows, ny_pad_, wx + tx * kTileCols, nx_pad_, robots,
+                         out + static_cast<std::size_t>(ty) * kTileRows * nx_pad_ + tx * kTileCols, nx_pad_);
+        }
+      }
+      in_block = 0;
+    };
     Eigen::Index here = 0;
     for (Eigen::Index i = begin; i < end; ++i) {
       // A wide kernel over a million robots takes seconds: an interrupt abandons the estimate.
@@ -419,39 +582,38 @@ void KernelDensityEstimator::estimateTruncated(const PointArray& positions_m,
       }
       if (active != nullptr && (*active)[static_cast<std::size_t>(i)] == 0) continue;
       ++here;
-      const double x = clampToArena(positions_m(i, 0), grid_.width_m, i);
-      const double y = clampToArena(positions_m(i, 1), grid_.height_m, i);
-      int x0 = 0, y0 = 0;
-      const int nwx = fillReflectedWeights(x, dx, grid_.nx, grid_.width_m, bandwidth_m_, reach_m,
-                                           wx, x0);
-      const int nwy = fillReflectedWeights(y, dy, grid_.ny, grid_.height_m, bandwidth_m_,
-                                           reach_m, wy, y0);
-      addOuterProduct(wy, nwy, wx, nwx, out + static_cast<Eigen::Index>(y0) * grid_.nx + x0, grid_.nx);
+      bx[in_block] = clampToArena(positions_m(i, 0), grid_.width_m, i);
+      by[in_block] = clampToArena(positions_m(i, 1), grid_.height_m, i);
+      if (++in_block == kBlockRobots) flushBlock();
     }
+    if (in_block > 0) flushBlock();
     chunk_counts_[static_cast<std::size_t>(c)] = here;
   };
   ThreadPool& pool = defaultThreadPool();
   pool.run(chunks, chunk);
   if (abandoned.load()) throwIfStopRequested(stop.phase());
   for (int c = 0; c < chunks; ++c) counted += chunk_counts_[static_cast<std::size_t>(c)];
-  if (chunks > 1) {
-    // Fixed-order reduction: every cell sums chunk 0, 1, 2, ... whatever thread runs it. Small
-    // grids stay on this thread: waking the pool again costs more than the adds.
-    const int row_chunks = (grid_.ny + kRowsPerChunk - 1) / kRowsPerChunk;
-    const bool small = static_cast<long long>(cells) * (chunks - 1) < 65536;
-    const auto reduce_rows = [&](int rc) {
-      const int r0 = rc * kRowsPerChunk, r1 = std::min(grid_.ny, r0 + kRowsPerChunk);
-      double* const out = density_out.data();
+  if (chunks == 1 && !padded) return;
+  // Fixed-order reduction into the result: every cell sums chunk 0, 1, 2, ... whatever thread runs
+  // it. Small grids stay on this thread: waking the pool again costs more than the adds.
+  const int row_chunks = (grid_.ny + kRowsPerChunk - 1) / kRowsPerChunk;
+  const bool small = static_cast<long long>(padded_cells) * chunks < 65536;
+  const auto reduce_rows = [&](int rc) {
+    const int r0 = rc * kRowsPerChunk, r1 = std::min(grid_.ny, r0 + kRowsPerChunk);
+    double* const result = density_out.data();
+    for (int iy = r0; iy < r1; ++iy) {
+      double* const dst = result + static_cast<std::size_t>(iy) * grid_.nx;
+      if (padded) std::copy_n(partial(0) + static_cast<std::size_t>(iy) * nx_pad_, grid_.nx, dst);
       for (int c = 1; c < chunks; ++c) {
-        const double* src = partial_grids_.data() + static_cast<std::size_t>(c - 1) * cells;
-        for (int k = r0 * grid_.nx; k < r1 * grid_.nx; ++k) out[k] += src[k];
+        const double* src = partial(c) + static_cast<std::size_t>(iy) * nx_pad_;
+        for (int ix = 0; ix < grid_.nx; ++ix) dst[ix] += src[ix];
       }
-    };
-    if (small) {
-      for (int rc = 0; rc < row_chunks; ++rc) reduce_rows(rc);
-    } else {
-      pool.run(row_chunks, reduce_rows);
     }
+  };
+  if (small) {
+    for (int rc = 0; rc < row_chunks; ++rc) reduce_rows(rc);
+  } else {
+    pool.run(row_chunks, reduce_rows);
   }
 }
 
