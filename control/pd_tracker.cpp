@@ -1,6 +1,7 @@
 #include <swarm/control/pd_tracker.hpp>
 
 #include <swarm/common/clamp_length.hpp>
+#include <swarm/common/format.hpp>
 #include <swarm/common/parallel.hpp>
 
 #include <cmath>
@@ -37,12 +38,12 @@ void computeTrackerForces(const PdGains& gains, const ScalarArray& mass_kg,
 
 void validateGains(const PdGains& gains, double substep_s) {
   if (!std::isfinite(gains.kp_per_s) || gains.kp_per_s <= 0.0)
-    throw InputError("tracker kp = " + std::to_string(gains.kp_per_s) +
+    throw InputError("tracker kp = " + formatNumber(gains.kp_per_s) +
                      " 1/s: must be finite and > 0");
   if (!std::isfinite(gains.kd) || gains.kd < 0.0)
-    throw InputError("tracker kd = " + std::to_string(gains.kd) + ": must be finite and >= 0");
+    throw InputError("tracker kd = " + formatNumber(gains.kd) + ": must be finite and >= 0");
   if (!std::isfinite(substep_s) || substep_s <= 0.0)
-    throw InputError("physics substep = " + std::to_string(substep_s) + " s: must be > 0");
+    throw InputError("physics substep = " + formatNumber(substep_s) + " s: must be > 0");
   // Free robot, constant v_ref, semi-implicit Euler: e[k+1] = (1 - kp h - kd) e[k] + kd e[k-1].
   // Stable iff both roots of z^2 - (1 - kp h - kd) z - kd lie inside the unit circle.
   const double b = 1.0 - gains.kp_per_s * substep_s - gains.kd;
@@ -50,9 +51,9 @@ void validateGains(const PdGains& gains, double substep_s) {
   const double r1 = std::abs((b + disc) / 2.0);
   const double r2 = std::abs((b - disc) / 2.0);
   if (r1 >= 1.0 || r2 >= 1.0)
-    throw InputError("tracker gains kp = " + std::to_string(gains.kp_per_s) + " 1/s, kd = " +
-                     std::to_string(gains.kd) + " are unstable at substep " +
-                     std::to_string(substep_s) +
+    throw InputError("tracker gains kp = " + formatNumber(gains.kp_per_s) + " 1/s, kd = " +
+                     formatNumber(gains.kd) + " are unstable at substep " +
+                     formatNumber(substep_s) +
                      " s: need kp * substep + 2 kd < 2 and kd < 1 (more substeps or lower gains)");
 }
 

@@ -169,7 +169,7 @@ double World::maxSafeSpeed(double substep_s) const {
 void checkBox2dRange(const Arena& arena, const Box2dBodyRange& bodies, double substep_s) {
   const double r = bodies.median_radius_m;
   const double side_m = std::max(arena.width_m, arena.height_m);
-  const std::string why = "Box2D computes in float, scaled so that the median robot radius (" + formatNumber(r) +
+  const std::string why = "Box2D computes in float, scaled so that the median robot radius (" + formatWith("%.6g", r) +
                           " m) is 0.5 units";
   if (!(side_m <= kMaxBox2dArenaOverRadius * r))
     throw InputError("the arena's larger side (" + formatNumber(side_m) + " m) is " + formatWith("%.3g", side_m / r) +
@@ -179,7 +179,7 @@ void checkBox2dRange(const Arena& arena, const Box2dBodyRange& bodies, double su
                      formatWith("%.3g", side_m / kMaxBox2dArenaOverRadius) + " m, a smaller arena, or the ideal plant");
   if (!(bodies.max_radius_m <= kMaxBox2dRadiusRatio * r) || !(bodies.min_radius_m * kMaxBox2dRadiusRatio >= r))
     throw InputError("robot radii from " + formatNumber(bodies.min_radius_m) + " m to " + formatNumber(bodies.max_radius_m) +
-                     " m around a median of " + formatNumber(r) + " m: Box2D plants allow radii within a factor " +
+                     " m around a median of " + formatWith("%.6g", r) + " m: Box2D plants allow radii within a factor " +
                      formatNumber(kMaxBox2dRadiusRatio) + " of the median (" + why +
                      "; a smaller disc would sink below its 0.005-unit contact slop, a larger one leave its tuned range)");
   for (const double mass : {bodies.min_mass_kg, bodies.max_mass_kg})

@@ -193,7 +193,8 @@ ParameterSpec textParameter(std::string name, std::string help, ConfigField<std:
 }
 
 std::optional<bool> parseBooleanWord(const std::string& text) {
-  const std::string t = trim(text);
+  std::string t = trim(text);  // True, FALSE, On: in any case, as inf is
+  std::transform(t.begin(), t.end(), t.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   if (t == "true" || t == "1" || t == "on" || t == "yes") return true;
   if (t == "false" || t == "0" || t == "off" || t == "no") return false;
   return std::nullopt;

@@ -179,7 +179,7 @@ SimulationParts buildSimulationParts(const ScenarioConfig& config, std::vector<e
   parts.plant = buildPlant(config, m, start, initial, warnings);
 
   if (const double safe = parts.plant->maxCommandSpeed_m_per_s(); m.speed_limit_m_per_s > safe) {
-    warnings.push_back("max-speed capped at " + std::to_string(safe) + " m/s: " +
+    warnings.push_back("max-speed capped at " + formatNumber(safe) + " m/s: " +
                        parts.plant->maxCommandSpeedReason());
     m.speed_limit_m_per_s = safe;
   }

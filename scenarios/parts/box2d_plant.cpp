@@ -46,7 +46,7 @@ int checkNoiseSteps(const ModelSpec& m, const Box2dPlantParams& p, int regions) 
   const int parts = engine::box2dStepsForNoise(noise, 0.5 / box2dBodyRange(m).median_radius_m, m.substep_s());
   const auto why = [&] {
     return "sigma = " + formatDouble(m.sigma_m2_per_s) + " m^2/s with kp = " + formatDouble(p.kp_per_s) +
-           " 1/s moves robots of radius " + formatNumber(m.type_a.radius_m) + " m up to " +
+           " 1/s moves robots of radius " + formatWith("%.6g", m.type_a.radius_m) + " m up to " +
            formatWith("%.3g", engine::noiseSpeedBound(noise)) + " m/s: ";
   };
   if (parts > kMaxBox2dStepsPerSubstep)

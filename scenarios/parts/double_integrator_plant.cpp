@@ -71,7 +71,7 @@ void warnAboutClippedNoise(const DoubleIntegratorParams& p, double sigma_m2_per_
   warnings.push_back("plant double-integrator: di-max-accel = " + formatDouble(p.max_accel_m_per_s2) +
                      " m/s^2 clips the tracker's answer to the noise (its spread is " + formatWith("%.3g", spread) +
                      " m/s^2 per axis at sigma = " + formatDouble(sigma_m2_per_s) + " m^2/s) in " +
-                     formatWith("%.2g", 100.0 * clipped) + "% of the substeps of a robot at rest: free robots diffuse "
+                     formatWith("%.3g", 100.0 * clipped) + "% of the substeps of a robot at rest: free robots diffuse "
                      "faster than sigma (1.04-1.05 x at the defaults, docs/engine.md); di-max-accel >= " +
                      formatWith("%.3g", spread * std::sqrt(-2.0 * std::log(kMaxClippedFraction))) +
                      " m/s^2 keeps the clipping under 0.1%, or lower sigma or di-gain");

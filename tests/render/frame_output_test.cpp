@@ -159,7 +159,7 @@ TEST(FrameOutput, AnFfmpegThatWritesNoFileIsAnError) {
   { std::ofstream(dir / "bin" / "ffmpeg") << "#!/bin/sh\ncat > /dev/null\nexit 0\n"; }
   std::filesystem::permissions(dir / "bin" / "ffmpeg", std::filesystem::perms::owner_all);
   const std::string path = std::getenv("PATH");
-  ::setenv("PATH", (dir / "bin").c_str(), 1);
+  ::setenv("PATH", ((dir / "bin").string() + ":" + path).c_str(), 1);  // cat from the system
   FrameOutput::Options o;
   o.video_path = (dir / "run.mp4").string();
   o.width = 64;

@@ -239,17 +239,18 @@ TEST(BatchRuns, TheOutputDirectoryHasOneSpellingAndResumeFindsItsRuns) {
   const fs::path previous = fs::current_path();
   fs::current_path(base);
   const std::string absolute = fs::weakly_canonical(base / "d").string();
-  for (const std::string spelling : {"d", "d/", "./d", "d//", "sub/../d", absolute, absolute + "/"})
+  for (const std::string& spelling : std::vector<std::string>{"d", "d/", "./d", "d//", "sub/../d", absolute, absolute + "/"})
     EXPECT_EQ(b::normaliseOutputDirectory(spelling), absolute) << spelling;
   fs::create_directories(base / "d" / "runs" / "r");
   const std::string run_dir = (base / "d" / "runs" / "r").string();
   const auto args = [](const std::string& out) {
     return std::vector<std::string>{"--quiet", "--out", out + "/runs/r", "--set", "seed=1"};
   };
-  std::ofstream(base / "d" / "runs" / "r" / "summary.json") << "{\"interrupted\": false}";
+  std::ofstream(base / "d" / "runs" / "r" / "summary.json")
+      << "{\"interrupted\": false, \"l2_error_initial\": 1, \"l2_error_final\": 0.5}";
   // A run an earlier sweep recorded with a relative --out, resumed from the same working directory.
   sc::RunManifest(run_dir, "transport", args("d"), {}).finish(sc::RunState::Complete, 0);
-  for (const std::string spelling : {"d", "d/", absolute})
+  for (const std::string& spelling : std::vector<std::string>{"d", "d/", absolute})
     EXPECT_TRUE(b::runIsComplete(run_dir, args(b::normaliseOutputDirectory(spelling)))) << spelling;
   // A run recorded as sweeps now record it (normalised), resumed from another working directory.
   sc::RunManifest(run_dir, "transport", args(absolute), {}).finish(sc::RunState::Complete, 0);

@@ -315,7 +315,7 @@ TEST(Validation, ValuesThatReachBox2dAreInItsRangeWithTheReason) {
     const std::string tiny = validationError({{"plant", plant}, {"radius", "1e-40"}});
     EXPECT_TRUE(contains(tiny, "Box2D computes in float")) << tiny;
     EXPECT_TRUE(contains(tiny, "robot radii")) << tiny;
-    for (const char* mass : {"1e-300", "1e-40", "1e300"}) {
+    for (const char* mass : {"1e-300", "1e-40", "1e13", "1e99"}) {
       const std::string message = validationError({{"plant", plant}, {"mass", mass}});
       EXPECT_TRUE(contains(message, "robot mass")) << mass << ": " << message;
       EXPECT_TRUE(contains(message, "float")) << message;
@@ -421,6 +421,22 @@ TEST(Config, SwitchesTakeTrueOrFalseAndInfinityInAnyCase) {
   EXPECT_TRUE(std::isinf(parse({"--max-speed", "Infinity"}).config.params<ModelParams>().max_speed_m_per_s));
   EXPECT_TRUE(contains(errorOf({"--fields", "maybe"}), "unexpected argument 'maybe'"));
   EXPECT_TRUE(contains(errorOf({"--max-speed", "NaN"}), "not a finite number"));
+  // The words in any case, as infinity: --fields False was taken for a stray argument.
+  const ScenarioConfig words = parse({"--fields", "False", "--trajectory", "TRUE", "--evaluation-metrics=Off"}).config;
+  EXPECT_FALSE(words.params<OutputParams>().fields);
+  EXPECT_TRUE(words.params<OutputParams>().trajectory);
+  EXPECT_FALSE(words.params<EvaluationParams>().enabled);
+}
+
+// Gains and substeps are printed as numbers, not as %f (kp = 1e50 printed 51 digits, a 1 ns substep 0.000000).
+TEST(Config, UnstableGainsAreNamedWithTheirValues) {
+  std::string message;
+  try {
+    validateConfig(parse({"--kp", "1e50"}).config);
+  } catch (const InputError& error) {
+    message = error.what();
+  }
+  EXPECT_TRUE(contains(message, "tracker gains kp = 1e+50 1/s, kd = 0 are unstable at substep 0.005 s")) << message;
 }
 
 TEST(Config, TypeBRobotsAreSpreadEvenly) {

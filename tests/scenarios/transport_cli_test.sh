@@ -70,7 +70,7 @@ expect 2 "control periods, more than the" --duration 1e19
 expect 2 "frames are taken once per control period" --frames --fps 1000 --out "$work/fps"
 expect 2 "shorter than the control period" --sample-interval 1e-9
 expect 2 "after the end of the run" --figure-times 0,50
-expect 2 "bandwidth must lie in [0.00390625, 0.25] m" --bandwidth 1e7
+expect 2 "it must lie in [0.00390625, 0.25] m" --bandwidth 1e7
 expect 2 "less than a quarter of a grid cell" --bandwidth 1e-9
 expect 2 "less than a quarter of a grid cell" --arena-width 100 --arena-height 100
 expect 2 "seed = '99999999999999999999': out of range" --seed 99999999999999999999
@@ -80,7 +80,8 @@ expect 2 "initial 'image:" --initial "image:$work/absent.png"
 expect 2 "not a regular file" --target image:/dev/zero
 # Actuator noise beyond Box2D's per-step clamp: split into Box2D steps (warned), refused past 1000.
 expect 0 "Box2D steps (that many times the physics cost)" --radius 0.0003 --sigma 0.002 --duration 0.04 --out "$work/tiny"
-expect 2 "Box2D would need" --radius 0.00001 --sigma 0.1 --out "$work/tinier"
+expect 2 "Box2D would need" --radius 0.00002 --sigma 1 --out "$work/tinier"
+expect 2 "Box2D plants allow at most 65536" --radius 0.00001 --out "$work/tiniest"
 truncate -s 300M "$work/huge.png"
 expect 2 "larger than the 268435456 bytes allowed" --target "image:$work/huge.png"
 truncate -s 200M "$work/big.png"
