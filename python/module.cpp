@@ -130,6 +130,9 @@ class PythonController final : public sc::Controller {
       result = fn_(readOnlyView(in.swarm.positions_m, base), readOnlyView(in.p_hat, base),
                    readOnlyView(in.p_star, base), grid_);
     } catch (py::error_already_set& e) {
+      // Ctrl-C while the law runs (on the advancing thread, where Python runs its handler) is a stop
+      // like any other, not the law's error: advance and set_controller raise KeyboardInterrupt.
+      if (e.matches(PyExc_KeyboardInterrupt)) throw swarm::StopRequested(SIGINT, "the Python controller");
       throw ControllerError("the Python controller raised at " + period() + ": " + std::string(e.what()));
     }
     const Eigen::Index n = in.swarm.positions_m.rows();
@@ -236,6 +239,11 @@ class InterruptForwarding {
   InterruptForwarding& operator=(const InterruptForwarding&) = delete;
 };
 
+[[noreturn]] void raiseKeyboardInterrupt() {
+  PyErr_SetNone(PyExc_KeyboardInterrupt);
+  throw py::error_already_set();
+}
+
 struct ConfigHandle {
   sc::ScenarioConfig config;
   // A configuration with the defaults of a built-in scenario (InputError listing them when unknown).
@@ -259,21 +267,23 @@ class SimulationHandle {
   // progress, which finishes first, so the simulation stays usable; a period that runs longer (a
   // large swarm) stops within about a second as the executables' do, and the simulation is then
   // marked: its state is not a whole period's, so only reset() makes it advance again.
-  void advance(int periods) {
+  void advance(long long periods) {
     const Busy busy(*this, "advance");
     if (periods < 0) throw swarm::InputError("periods = " + std::to_string(periods) + ": allowed >= 0");
     if (!broken_.empty())
       throw std::runtime_error("this Simulation " + broken_ + ": its state is not that of a whole control period; "
                                "reset() it (or make a new one) to advance");
     const InterruptForwarding forwarding;
-    for (int k = 0; k < periods; ++k) {
+    for (long long k = 0; k < periods; ++k) {
       bool stopped = false;
+      int stop_signal = 0;
       {
         py::gil_scoped_release release;
         try {
           simulation_->advance();
-        } catch (const swarm::StopRequested&) {
+        } catch (const swarm::StopRequested& stop) {
           stopped = true;
+          stop_signal = stop.signalNumber();
         }
       }
       if (stopped) {
@@ -281,6 +291,7 @@ class SimulationHandle {
                   " s in the middle of a control period";
         swarm::stopRequest().store(0);
         if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+        if (stop_signal == SIGINT) raiseKeyboardInterrupt();  // Python's handler already ran (in the law)
         throw std::runtime_error("the control period was stopped by a signal; this Simulation " + broken_);
       }
       swarm::stopRequest().store(0);  // a signal Python handles itself (or ignores) leaves no stop behind
@@ -322,7 +333,11 @@ class SimulationHandle {
 
   void setController(py::object fn) {
     const Busy busy(*this, "set_controller");
-    setLaw(fn);
+    try {
+      setLaw(fn);  // a Python law runs once now
+    } catch (const swarm::StopRequested&) {
+      raiseKeyboardInterrupt();  // Ctrl-C inside it: the previous law stays
+    }
     law_ = fn;
   }
 
@@ -331,7 +346,11 @@ class SimulationHandle {
     const Busy busy(*this, "reset");
     build();
     broken_.clear();
-    if (!law_.is_none()) setLaw(law_);
+    try {
+      if (!law_.is_none()) setLaw(law_);
+    } catch (const swarm::StopRequested&) {
+      raiseKeyboardInterrupt();
+    }
   }
 
   template <class Matrix>

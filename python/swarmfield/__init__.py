@@ -10,6 +10,7 @@ The configuration has the command line's parameters, names, ranges and messages 
 docs/python.md is the reference.
 """
 import json as _json
+import os as _os
 import tomllib as _tomllib
 
 from . import _swarmfield
@@ -133,7 +134,8 @@ def run(config=None, out=None, scenario=None, controller=None, **params):
     config = _config_of(config, scenario, params)
     if out is None:
         out = "out/" + config.scenario
-    with open(_swarmfield._run(config._config, str(out), controller)) as summary:
+    out = _os.fsdecode(_os.fspath(out))  # a str, a pathlib.Path or bytes: the same directory (str(b"d") is "b'd'")
+    with open(_swarmfield._run(config._config, out, controller)) as summary:
         return _json.load(summary)
 
 

@@ -462,3 +462,32 @@ def test_numpy_values_are_read_by_their_kind_and_complex_ones_are_refused():
     with pytest.raises(ValueError, match="set_target: complex values"):
         sim.set_target(np.ones((64, 64), dtype=complex))
     sim.set_target(np.ones((64, 64), dtype=np.float32))  # real of any width is fine
+
+
+def test_ctrl_c_inside_a_python_law_is_a_keyboard_interrupt_not_the_laws_error():
+    # SIGINT while the law runs raised ControllerError("... raised ...: KeyboardInterrupt").
+    sim = sf.Simulation(small(plant="ideal"))
+    calls = {"n": 0}
+
+    def law(positions, *rest):
+        calls["n"] += 1
+        if calls["n"] == 2:  # the first call is set_controller's own
+            os.kill(os.getpid(), signal.SIGINT)
+        return np.zeros((len(positions), 2))
+
+    sim.set_controller(law)
+    with pytest.raises(KeyboardInterrupt):
+        sim.advance(3)
+    with pytest.raises(RuntimeError, match="in the middle of a control period"):
+        sim.advance(1)
+    sim.reset()
+    sim.advance(1)
+    assert sim.steps == 1
+
+
+def test_run_takes_its_directory_as_str_path_or_bytes(tmp_path):
+    # out=b"dir" wrote into a directory named "b'dir'".
+    target = tmp_path / "bytes"
+    sf.run(small(plant="ideal", duration=0.04), out=os.fsencode(str(target)))
+    assert (target / "summary.json").exists()
+    assert not any("b'" in p.name for p in tmp_path.iterdir())
