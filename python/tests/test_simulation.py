@@ -429,11 +429,12 @@ def test_one_simulation_is_used_by_one_thread_at_a_time():
 
 
 def test_ctrl_c_stops_a_long_period_as_the_executables_do():
-    # A period of seconds (half a million robots, a kernel as wide as the arena) ran to its end
-    # before KeyboardInterrupt: 11 s at 200,000 Box2D robots. The estimate stops within its grace
+    # A period of seconds (a million robots, a kernel as wide as the arena) ran to its end
+    # before KeyboardInterrupt: 11 s at 200,000 Box2D robots. The estimate (about 2 s
+    # here, so that a stop is told from a finished period) stops within its grace
     # (0.25 s) instead, and the simulation says it stopped midway until reset.
     started = time.monotonic()
-    sim = sf.Simulation(plant="ideal", robots=500000, bandwidth=0.25, duration=10.0,
+    sim = sf.Simulation(plant="ideal", robots=1000000, bandwidth=0.25, duration=10.0,
                         **{"kde-method": "truncated", "evaluation-metrics": False})
     estimate_s = time.monotonic() - started  # building made one estimate, a period's work
     if estimate_s < 1.5:

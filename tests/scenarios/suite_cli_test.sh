@@ -50,6 +50,13 @@ grep -Eq '"targets-interpolate": *true' "$out/smooth/summary.json" || fail "rela
   2> "$out/blob.err"
 check blob "$out/blob"
 grep -Eq '"target_schedule": *"moving-blob"' "$out/blob/summary.json" || fail "relay: the moving blob is not the schedule"
+# Issue 25, case 22: relay's own default targets are not the user's: choosing the moving blob says
+# nothing about them, and the blob's period under relay's schedule names the schedule to choose.
+grep -q "targets" "$out/blob.err" && fail "relay --target-schedule moving-blob warned about relay's targets: $(cat "$out/blob.err")"
+"$bin/relay" "${short[@]}" --robots 200 --moving-blob-period 2 --out "$out/blob-unused" 2> "$out/blob-unused.err"
+grep -q "add --target-schedule moving-blob to use it" "$out/blob-unused.err" ||
+  fail "relay --moving-blob-period: no warning naming the schedule: $(cat "$out/blob-unused.err")"
+grep -qi "both" "$out/blob-unused.err" && fail "relay --moving-blob-period: $(cat "$out/blob-unused.err")"
 # A schedule's parameter without its schedule does nothing: a warning names the schedule to choose.
 "$bin/transport" "${short[@]}" --robots 200 --moving-blob-period 2 --out "$out/unused" 2> "$out/unused.err"
 grep -q "moving-blob-period = 2.0 is a parameter of target schedule 'moving-blob'" "$out/unused.err" ||
