@@ -2,6 +2,7 @@
 // bounds included (they go to the border cells).
 #include <swarm/common/cell_list.hpp>
 #include <swarm/common/rng.hpp>
+#include <swarm/common/spatial_hash.hpp>
 
 #include <gtest/gtest.h>
 
@@ -103,6 +104,28 @@ TEST(CellList, CellCountIsBoundedInAStripFarLongerThanWide) {
   cells.forEachWithin(5e7, 0.5, 0.01, 1, [&](int j, double, double, double) { near.push_back(j); });
   EXPECT_EQ(near, std::vector<int>{2});
   EXPECT_THROW(CellList(std::numeric_limits<double>::infinity(), 1.0, 0.1, 3), ContractError);
+}
+
+// Issue 25 (found by UBSan in the second pass): a spatial hash of cells of 1e-40 m (the robots of
+// --radius 1e-40, hashed by the placement check before the Box2D range refuses them) cast 5e39
+// cells to long and overflowed the neighbour index. Cells far out are clamped; queries still find.
+TEST(SpatialHash, CoordinatesFarBeyondTheCellSizeNeitherOverflowNorHide) {
+  SpatialHash hash(1e-40, 3);
+  hash.insert(0, 0.5, 0.5);
+  hash.insert(1, -0.5, 1e300);
+  hash.insert(2, std::numeric_limits<double>::quiet_NaN(), 0.0);
+  std::vector<int> seen;
+  hash.anyNear(0.5, 0.5, [&](int j) {
+    seen.push_back(j);
+    return false;
+  });
+  EXPECT_NE(std::find(seen.begin(), seen.end(), 0), seen.end());
+  seen.clear();
+  hash.anyNear(-0.5, 1e300, [&](int j) {
+    seen.push_back(j);
+    return false;
+  });
+  EXPECT_NE(std::find(seen.begin(), seen.end(), 1), seen.end());
 }
 
 }  // namespace

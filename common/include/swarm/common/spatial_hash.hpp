@@ -86,7 +86,13 @@ class SpatialHash {
   }
 
  private:
-  long cellOf(double coordinate_m) const { return static_cast<long>(std::floor(coordinate_m / cell_m_)); }
+  // Clamped to +-2^60 cells (points that far out share the outermost cells: more visits, never fewer),
+  // so that a coordinate far beyond the cell size (or NaN) never overflows the index or its neighbours.
+  long cellOf(double coordinate_m) const {
+    constexpr double kLimit = 1152921504606846976.0;  // 2^60
+    const double cell = std::floor(coordinate_m / cell_m_);
+    return static_cast<long>(cell >= -kLimit ? std::min(cell, kLimit) : -kLimit);
+  }
   std::size_t bucket(long cx, long cy) const {
     const auto h = static_cast<std::uint64_t>(cx) * 0x9E3779B97F4A7C15ull ^
                    static_cast<std::uint64_t>(cy) * 0xC2B2AE3D27D4EB4Full;
