@@ -1,7 +1,10 @@
 #include <swarm/scenario/evaluation.hpp>
 
 #include <swarm/scenario/bin_counts.hpp>
+#include <swarm/common/format.hpp>
+#include <swarm/common/text.hpp>
 #include <swarm/scenario/outputs.hpp>
+#include <swarm/scenario/parts/density_kernel.hpp>
 #include <swarm/scenario/registry.hpp>
 #include <swarm/scenario/simulation.hpp>
 
@@ -247,6 +250,24 @@ void registerEvaluationSection(PartRegistry& registry) {
     const EvaluationParams& e = check.params<EvaluationParams>();
     if (!e.enabled) return;
     checkBinCountsDivide("metric-bins", e.metric_bins_x, e.metric_bins_y, check.model.grid);
+    // What these metrics derive from the model is checked with it: the reference kernel's bandwidth
+    // and the sliced distance's projections.
+    const EvaluationParams& params = e;
+    const ModelSpec& m = check.model;
+    const std::string off = "; or evaluation-metrics = false";
+    try {
+      checkBandwidth(referenceBandwidth_m(params, m.arena),
+                     params.reference_bandwidth_m > 0.0 ? "reference-bandwidth"
+                                                        : "reference-bandwidth (0: 0.045 m x sqrt(arena area / 1 m^2))",
+                     m, nullptr);
+      control::SlicedWasserstein::checkSizes(
+          m.grid, m.robots, control::SlicedWassersteinOptions{params.sliced_directions, 4},
+          "arena-width = " + formatNumber(m.arena.width_m) + " m, arena-height = " + formatNumber(m.arena.height_m) +
+              " m, grid = " + std::to_string(m.grid.nx) + "x" + std::to_string(m.grid.ny) + ", sliced-directions = " +
+              std::to_string(params.sliced_directions) + ": cells of very unequal sides; use a grid with cells closer to square");
+    } catch (const InputError& error) {
+      throw InputError(error.what() + off);
+    }
   };
   registry.add(std::move(section));
 }

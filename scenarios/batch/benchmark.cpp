@@ -794,7 +794,7 @@ int runBenchmark(int argc, char** argv) {
   }
   makeNamesUnique(runs);
 
-  const std::string out = opt.out_dir.empty() ? "out/benchmark_" + scenario_name : opt.out_dir;
+  const std::string out = normaliseOutputDirectory(opt.out_dir.empty() ? "out/benchmark_" + scenario_name : opt.out_dir);
   const OutputDirectoryLock lock(out);
   RunManifest manifest(out, "benchmark", std::vector<std::string>(argv + 1, argv + argc), std::vector<std::string>{});
   const BatchRuns batch = runReportBatch("benchmark", exe, runs, out, out + "/runs", opt.jobs, false);

@@ -2,10 +2,12 @@
 // bounds included (they go to the border cells).
 #include <swarm/common/cell_list.hpp>
 #include <swarm/common/rng.hpp>
+#include <swarm/common/spatial_hash.hpp>
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <limits>
 #include <set>
 #include <utility>
 #include <vector>
@@ -83,6 +85,47 @@ TEST(CellList, PairPassVisitsEveryClosePairOnceOverAnySplitOfTheCells) {
       EXPECT_EQ(unique, want) << "radius " << radius << ", " << pieces << " pieces";
     }
   });
+}
+
+// Issue 25: in a strip far longer than wide the cells had the shorter side's size, so a 1e8 m x 1 m
+// arena asked for 1e10 cells (an int overflow). The count is bounded by 12 N + 1, whatever the shape,
+// and the queries still find what brute force finds.
+TEST(CellList, CellCountIsBoundedInAStripFarLongerThanWide) {
+  for (const double width : {1.0, 1e3, 1e8, 1e300}) {
+    const CellList cells(width, 1.0, 0.01, 10);
+    EXPECT_LE(cells.cellCount(), 12 * 10 + 1) << width;
+    EXPECT_GE(cells.cellCount(), 1) << width;
+  }
+  PointArray x(3, 2);
+  x << 0.0, 0.5, 5e7, 0.5, 5e7 + 1e-3, 0.5;
+  CellList cells(1e8, 1.0, 0.01, 3);
+  cells.build(x);
+  std::vector<int> near;
+  cells.forEachWithin(5e7, 0.5, 0.01, 1, [&](int j, double, double, double) { near.push_back(j); });
+  EXPECT_EQ(near, std::vector<int>{2});
+  EXPECT_THROW(CellList(std::numeric_limits<double>::infinity(), 1.0, 0.1, 3), ContractError);
+}
+
+// Issue 25 (found by UBSan in the second pass): a spatial hash of cells of 1e-40 m (the robots of
+// --radius 1e-40, hashed by the placement check before the Box2D range refuses them) cast 5e39
+// cells to long and overflowed the neighbour index. Cells far out are clamped; queries still find.
+TEST(SpatialHash, CoordinatesFarBeyondTheCellSizeNeitherOverflowNorHide) {
+  SpatialHash hash(1e-40, 3);
+  hash.insert(0, 0.5, 0.5);
+  hash.insert(1, -0.5, 1e300);
+  hash.insert(2, std::numeric_limits<double>::quiet_NaN(), 0.0);
+  std::vector<int> seen;
+  hash.anyNear(0.5, 0.5, [&](int j) {
+    seen.push_back(j);
+    return false;
+  });
+  EXPECT_NE(std::find(seen.begin(), seen.end(), 0), seen.end());
+  seen.clear();
+  hash.anyNear(-0.5, 1e300, [&](int j) {
+    seen.push_back(j);
+    return false;
+  });
+  EXPECT_NE(std::find(seen.begin(), seen.end(), 1), seen.end());
 }
 
 }  // namespace
