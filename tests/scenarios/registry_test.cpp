@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include "../common/input_error_text.hpp"
+
 namespace swarm::scenario {
 namespace {
 
@@ -153,6 +155,36 @@ TEST(Registry, AnEstimateThatLosesTheSwarmIsWarnedAboutOnce) {
   for (int step = 0; step < 5; ++step) simulation.advance();
   EXPECT_NEAR(simulation.state().mass, 1e-3, 1e-9);
   EXPECT_EQ(lost(simulation), 1);
+}
+
+// A law that steers by headings is refused on a plant without them, by name, before anything is
+// built, and runs on diff-drive.
+TEST(Registry, ALawThatNeedsHeadingsIsRefusedOnAPlantWithoutThem) {
+  static const bool registered = [] {
+    ControllerRegistration r;
+    r.name = "test-heading-law";
+    r.description = "zero targets, but declares that it steers by headings";
+    r.traits.knowledge = RobotKnowledge::OwnPosition;
+    r.traits.needs_headings = true;
+    r.build = [](const PartBuildContext& context) { return PartRegistry::instance().controller("none").build(context); };
+    registerPart(std::move(r));
+    return true;
+  }();
+  ASSERT_TRUE(registered);
+  ScenarioConfig c;
+  c.params<SwarmParams>().robots = 20;
+  c.params<ModelParams>().controller = "test-heading-law";
+  for (const char* plant : {"ideal", "box2d", "double-integrator"}) {
+    c.params<ModelParams>().plant = plant;
+    const std::string error = swarm::test::inputErrorText([&] { validateConfig(c); });
+    EXPECT_NE(error.find("steers by the robots' headings, which plant '" + std::string(plant) + "' does not have"),
+              std::string::npos)
+        << plant << ": " << error;
+  }
+  c.params<ModelParams>().plant = "diff-drive";
+  Simulation simulation(c);
+  simulation.advance();
+  EXPECT_EQ(simulation.state().steps, 1);
 }
 
 TEST(Registry, EveryBuiltInPartIsListed) {
