@@ -24,6 +24,10 @@ struct ConfigHandle {
 // A number, string, bool or list as the text a parameter parses (InputError for other types).
 std::string toText(const pybind11::handle& value);
 
+// A parameter's row of sf.parameters() and the environment's table: name, unit, help, allowed,
+// section and its default's text.
+pybind11::dict parameterRow(const scenario::ParameterSpec& spec, const scenario::ScenarioConfig& defaults);
+
 // One frame of the renderer (made or resized in `renderer`) as an H x W x 3 uint8 array.
 pybind11::array renderFrame(std::unique_ptr<render::Renderer>& renderer, const scenario::Simulation& simulation,
                             const scenario::ScenarioConfig& config, const std::string& layout, int width, int height);

@@ -233,16 +233,7 @@ void bindLearning(py::module_& m) {
   m.def("_env_parameters", [] {
     py::list out;
     const sc::ScenarioConfig defaults;
-    for (const sc::ParameterSpec& spec : ln::envParameterSpecs()) {
-      py::dict d;
-      d["name"] = spec.name;
-      d["unit"] = spec.unit;
-      d["help"] = spec.help;
-      d["allowed"] = spec.allowed;
-      d["section"] = spec.section;
-      d["default"] = spec.format(defaults);
-      out.append(d);
-    }
+    for (const sc::ParameterSpec& spec : ln::envParameterSpecs()) out.append(parameterRow(spec, defaults));
     return out;
   });
   m.def("_derived_seed", &ln::derivedSeed, py::arg("batch_seed"), py::arg("simulation"), py::arg("episode"));

@@ -74,6 +74,17 @@ std::string toText(const py::handle& value) {
                           " (give a number, a string, a bool or a list)");
 }
 
+py::dict parameterRow(const sc::ParameterSpec& spec, const sc::ScenarioConfig& defaults) {
+  py::dict d;
+  d["name"] = spec.name;
+  d["unit"] = spec.unit;
+  d["help"] = spec.help;
+  d["allowed"] = spec.allowed;
+  d["section"] = spec.section;
+  d["default"] = spec.format(defaults);
+  return d;
+}
+
 py::array renderFrame(std::unique_ptr<render::Renderer>& renderer, const sc::Simulation& simulation,
                       const sc::ScenarioConfig& config, const std::string& layout, int width, int height) {
   const render::Layout panels = render::parseLayout(layout);
@@ -688,16 +699,7 @@ PYBIND11_MODULE(_swarmfield, m) {
   m.def("_parameters", [] {
     py::list out;
     const sc::ScenarioConfig defaults;
-    for (const sc::ParameterSpec* spec : sc::parameterSpecs()) {
-      py::dict d;
-      d["name"] = spec->name;
-      d["unit"] = spec->unit;
-      d["help"] = spec->help;
-      d["allowed"] = spec->allowed;
-      d["section"] = spec->section;
-      d["default"] = spec->format(defaults);
-      out.append(d);
-    }
+    for (const sc::ParameterSpec* spec : sc::parameterSpecs()) out.append(swarm::python::parameterRow(*spec, defaults));
     return out;
   });
   m.def("_optimal_assignment", [](py::array_t<double, py::array::c_style | py::array::forcecast> robots,
