@@ -26,14 +26,16 @@ CosineBasis::CosineBasis(double width_m, double height_m, double bandwidth_m, do
     throw InputError("cosine basis: mode tolerance = " + formatNumber(tolerance) + ": must be in (0, 1)");
   // Keep (k, l) with h^2 pi^2 (k^2/W^2 + l^2/H^2) / 2 <= ln(1/tolerance): an ellipse of modes.
   const double budget = 2.0 * std::log(1.0 / tolerance) / (bandwidth_m * bandwidth_m * std::numbers::pi * std::numbers::pi);
-  const int kx = static_cast<int>(std::floor(width_m * std::sqrt(budget))) + 1;
-  const int ky = static_cast<int>(std::floor(height_m * std::sqrt(budget))) + 1;
-  const double approximate = std::numbers::pi / 4.0 * kx * ky;
-  if (kx > kMaxModesPerAxis || ky > kMaxModesPerAxis || approximate > 2.0 * max_modes)
+  // In double until bounded: a bandwidth far below the arena's size would overflow int.
+  const double modes_x = std::floor(width_m * std::sqrt(budget)) + 1.0;
+  const double modes_y = std::floor(height_m * std::sqrt(budget)) + 1.0;
+  const double approximate = std::numbers::pi / 4.0 * modes_x * modes_y;
+  if (!(modes_x <= kMaxModesPerAxis && modes_y <= kMaxModesPerAxis && approximate <= 2.0 * max_modes))
     throw InputError("cosine basis: bandwidth " + formatNumber(bandwidth_m) + " m on a " + formatNumber(width_m) + " x " +
                      formatNumber(height_m) + " m arena needs about " + formatNumber(std::round(approximate)) +
                      " modes, more than the " + std::to_string(max_modes) +
                      " allowed: raise the bandwidth or the mode tolerance");
+  const int kx = static_cast<int>(modes_x), ky = static_cast<int>(modes_y);
   for (int l = 0; l < ky; ++l)
     for (int k = 0; k < kx; ++k) {
       const double q = (k * k) / (width_m * width_m) + (l * l) / (height_m * height_m);
@@ -177,6 +179,49 @@ double CosineBasis::normalisedL2DistanceSquared(const double* a, const double* b
     sum += norm_[m] * d * d;
   }
   return sum;
+}
+
+namespace {
+// Integrals of cos(k pi u / L) over each of `parts` equal pieces of [0, L], k < modes.
+std::vector<double> pieceIntegrals(double length_m, int parts, int modes) {
+  std::vector<double> out(static_cast<std::size_t>(parts) * modes);
+  for (int p = 0; p < parts; ++p) {
+    const double u0 = length_m * p / parts, u1 = length_m * (p + 1) / parts;
+    for (int k = 0; k < modes; ++k) {
+      const double f = std::numbers::pi * k / length_m;
+      out[static_cast<std::size_t>(p) * modes + k] = k == 0 ? u1 - u0 : (std::sin(f * u1) - std::sin(f * u0)) / f;
+    }
+  }
+  return out;
+}
+}  // namespace
+
+CosineRectangleMasses::CosineRectangleMasses(const CosineBasis& basis, int bins_x, int bins_y)
+    : basis_(basis), bins_x_(bins_x), bins_y_(bins_y) {
+  if (bins_x < 1 || bins_y < 1)
+    throw InputError("cosine bin masses: " + std::to_string(bins_x) + " x " + std::to_string(bins_y) +
+                     " bins (need at least 1 x 1)");
+  column_integrals_ = pieceIntegrals(basis.width(), bins_x, basis.modesX());
+  row_integrals_ = pieceIntegrals(basis.height(), bins_y, basis.modesY());
+}
+
+void CosineRectangleMasses::masses(const double* coefficients, double* out) const {
+  const int mx = basis_.modesX(), my = basis_.modesY();
+  double by_k[kMaxModesPerAxis];
+  for (int by = 0; by < bins_y_; ++by) {
+    const double* iy = row_integrals_.data() + static_cast<std::size_t>(by) * my;
+    std::fill(by_k, by_k + mx, 0.0);
+    for (int l = 0; l < my; ++l) {
+      const double w = iy[l];
+      for (int m = basis_.rowStart(l), k = 0; m < basis_.rowStart(l + 1); ++m, ++k) by_k[k] += coefficients[m] * w;
+    }
+    for (int bx = 0; bx < bins_x_; ++bx) {
+      const double* ix = column_integrals_.data() + static_cast<std::size_t>(bx) * mx;
+      double mass = 0.0;
+      for (int k = 0; k < mx; ++k) mass += by_k[k] * ix[k];
+      out[by * bins_x_ + bx] = mass;
+    }
+  }
 }
 
 }  // namespace swarm::control

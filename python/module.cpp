@@ -6,9 +6,13 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include "bindings.hpp"
+
 #include <swarm/common/format.hpp>
 #include <swarm/common/hash.hpp>
 #include <swarm/common/stop.hpp>
+#include <swarm/control/assignment.hpp>
+#include <swarm/common/text.hpp>
 #include <swarm/render/renderer.hpp>
 #include <swarm/scenario/config.hpp>
 #include <swarm/scenario/factory.hpp>
@@ -31,7 +35,76 @@
 namespace py = pybind11;
 namespace sc = swarm::scenario;
 
+namespace swarm::python {
+
+ConfigHandle ConfigHandle::of(const std::string& scenario) {
+  return ConfigHandle{sc::scenarioDefaults(sc::builtinScenario(scenario))};
+}
+
+std::string toText(const py::handle& value) {
+  if (py::isinstance<py::bool_>(value)) return value.cast<bool>() ? "true" : "false";
+  // NumPy values (np.int64, np.float32, np.bool_, arrays) are not Python ints, floats or bools: read
+  // by their kind, a float at its own precision's shortest text (np.float32(0.1) is "0.1").
+  if (py::hasattr(value, "dtype") && py::hasattr(value, "ndim")) {
+    const std::string kind = py::str(value.attr("dtype").attr("kind"));
+    if (kind == "c")
+      throw InputError("a complex value (" + std::string(py::repr(value)) + ") is not a real number");
+    if (value.attr("ndim").cast<int>() > 0) {
+      std::string text;
+      for (const auto& item : value) text += (text.empty() ? "" : ",") + toText(item);
+      return text;
+    }
+    if (kind == "b") return value.attr("item")().cast<bool>() ? "true" : "false";
+    if (kind == "i" || kind == "u" || kind == "f" || kind == "U") return py::str(value);
+  }
+  if (PyComplex_Check(value.ptr()))
+    throw InputError("a complex value (" + std::string(py::repr(value)) + ") is not a real number");
+  if (py::isinstance<py::str>(value)) return value.cast<std::string>();
+  if (py::isinstance<py::int_>(value)) return std::string(py::str(value));
+  if (py::isinstance<py::float_>(value)) {
+    const double v = value.cast<double>();
+    return std::isinf(v) ? (v > 0 ? "inf" : "-inf") : formatNumber(v);
+  }
+  if (py::isinstance<py::list>(value) || py::isinstance<py::tuple>(value)) {
+    std::string text;
+    for (const auto& item : value) text += (text.empty() ? "" : ",") + toText(item);
+    return text;
+  }
+  throw InputError("unsupported value of type " + std::string(py::str(value.get_type().attr("__name__"))) +
+                          " (give a number, a string, a bool or a list)");
+}
+
+py::dict parameterRow(const sc::ParameterSpec& spec, const sc::ScenarioConfig& defaults) {
+  py::dict d;
+  d["name"] = spec.name;
+  d["unit"] = spec.unit;
+  d["help"] = spec.help;
+  d["allowed"] = spec.allowed;
+  d["section"] = spec.section;
+  d["default"] = spec.format(defaults);
+  return d;
+}
+
+py::array renderFrame(std::unique_ptr<render::Renderer>& renderer, const sc::Simulation& simulation,
+                      const sc::ScenarioConfig& config, const std::string& layout, int width, int height) {
+  const render::Layout panels = render::parseLayout(layout);
+  const sc::RenderParams& options = config.params<sc::RenderParams>();
+  sc::checkPanels(panels, options.local_robot, simulation.model().robots, simulation.estimatorTraits().local_estimates,
+                  simulation.model().parts.estimator);
+  if (!renderer || renderer->width() != width || renderer->height() != height)
+    renderer = std::make_unique<render::Renderer>(width, height);
+  const render::Image& image = renderer->renderFrame(sc::RunRecorder::snapshot(simulation, options), panels);
+  py::array_t<std::uint8_t> out({image.height, image.width, 3});
+  std::memcpy(out.mutable_data(), image.rgb.data(), image.rgb.size());
+  return out;
+}
+
+}  // namespace swarm::python
+
 namespace {
+
+using swarm::python::ConfigHandle;
+using swarm::python::toText;
 
 // Raised when a Python controller fails; carries the period in its message.
 class ControllerError : public std::runtime_error {
@@ -79,6 +152,28 @@ py::dict gridInfo(const swarm::control::Grid& g) {
   return d;
 }
 
+using RealArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+// `value` as a C-ordered float64 array, without NumPy's silent casts: complex values (which a cast
+// would cut to their real part, with only a ComplexWarning) are refused naming `what`. Null when
+// the value is not numeric at all (the caller names its type or shape).
+RealArray realArray(const py::handle& value, const std::string& what) {
+  py::array raw;
+  try {
+    raw = py::array::ensure(value);  // its own dtype: a list of complex numbers stays complex
+  } catch (py::error_already_set&) {
+  }
+  if (raw && raw.dtype().kind() == 'c')
+    throw swarm::InputError(what + ": complex values; give real numbers (the imaginary part would be lost)");
+  RealArray array;
+  if (!raw) return array;
+  try {
+    array = RealArray::ensure(raw);
+  } catch (py::error_already_set&) {
+  }
+  return array;
+}
+
 // A law written in Python: fn(positions, p_hat, p_star, grid) -> N x 2 velocity targets (m/s), or a
 // tuple (targets, vx, vy) with the law's own field on the grid (ny x nx, m/s: rendered and written to
 // fields/ like a built-in law's). Called once a period with the GIL held, on read-only views of the
@@ -107,6 +202,9 @@ class PythonController final : public sc::Controller {
       result = fn_(readOnlyView(in.swarm.positions_m, base), readOnlyView(in.p_hat, base),
                    readOnlyView(in.p_star, base), grid_);
     } catch (py::error_already_set& e) {
+      // Ctrl-C while the law runs (on the advancing thread, where Python runs its handler) is a stop
+      // like any other, not the law's error: advance and set_controller raise KeyboardInterrupt.
+      if (e.matches(PyExc_KeyboardInterrupt)) throw swarm::StopRequested(SIGINT, "the Python controller");
       throw ControllerError("the Python controller raised at " + period() + ": " + std::string(e.what()));
     }
     const Eigen::Index n = in.swarm.positions_m.rows();
@@ -138,13 +236,12 @@ class PythonController final : public sc::Controller {
   template <class Period>
   static void copyChecked(const py::object& value, Eigen::Index rows, Eigen::Index columns, const char* what,
                           const std::string& expected, const Period& period, double* out) {
-    if (py::isinstance<py::array>(value) && value.cast<py::array>().dtype().kind() == 'c')
+    RealArray array;
+    try {
+      array = realArray(value, "the Python controller returned (" + std::string(what) + ")");
+    } catch (const swarm::InputError&) {
       throw ControllerError("the Python controller returned complex values (" + std::string(what) + ") at " + period() +
                             "; it must return real numbers: " + expected);
-    py::array_t<double, py::array::c_style | py::array::forcecast> array;
-    try {
-      array = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(value);
-    } catch (py::error_already_set&) {
     }
     if (!array || array.ndim() != 2 || array.shape(0) != rows || array.shape(1) != columns)
       throw ControllerError("the Python controller returned " + describe(value) + " (" + what + ") at " + period() +
@@ -174,11 +271,50 @@ class PythonController final : public sc::Controller {
   const std::int64_t& steps_;
 };
 
-struct ConfigHandle {
-  sc::ScenarioConfig config;
-  // A configuration with the defaults of a built-in scenario (InputError listing them when unknown).
-  static ConfigHandle of(const std::string& scenario) { return ConfigHandle{sc::scenarioDefaults(sc::builtinScenario(scenario))}; }
+// Ctrl-C during Simulation.advance: Python's own SIGINT handler only trips a flag that nobody reads
+// while the GIL is released, so a control period of seconds would run to its end. While any
+// simulation advances, SIGINT also sets the process's stop request (which the long phases poll, as
+// the executables' handler does) and is passed on to Python's handler, whose KeyboardInterrupt is
+// raised once the period stops. Installed and removed under the GIL, counted across simulations.
+struct sigaction g_python_sigint {};
+int g_forwarding = 0;
+
+extern "C" void forwardInterrupt(int signal_number) {
+  swarm::stopRequest().store(signal_number);
+  if (g_python_sigint.sa_handler != SIG_DFL && g_python_sigint.sa_handler != SIG_IGN)
+    g_python_sigint.sa_handler(signal_number);
+}
+
+class InterruptForwarding {
+ public:
+  InterruptForwarding() {
+    if (g_forwarding++ > 0) return;
+    struct sigaction current {};
+    ::sigaction(SIGINT, nullptr, &current);
+    // Only over a plain handler (Python's): a default or ignored SIGINT stays as it is.
+    if (current.sa_handler == SIG_DFL || current.sa_handler == SIG_IGN || (current.sa_flags & SA_SIGINFO) != 0) {
+      g_python_sigint = current;
+      return;
+    }
+    g_python_sigint = current;
+    struct sigaction forward = current;
+    forward.sa_handler = forwardInterrupt;
+    ::sigaction(SIGINT, &forward, nullptr);
+  }
+  ~InterruptForwarding() {
+    if (--g_forwarding > 0) return;
+    struct sigaction current {};
+    ::sigaction(SIGINT, nullptr, &current);
+    if (current.sa_handler == forwardInterrupt) ::sigaction(SIGINT, &g_python_sigint, nullptr);
+  }
+  InterruptForwarding(const InterruptForwarding&) = delete;
+  InterruptForwarding& operator=(const InterruptForwarding&) = delete;
 };
+
+[[noreturn]] void raiseKeyboardInterrupt() {
+  PyErr_SetNone(PyExc_KeyboardInterrupt);
+  throw py::error_already_set();
+}
 
 class SimulationHandle {
  public:
@@ -193,32 +329,101 @@ class SimulationHandle {
     if (evaluation.enabled) evaluation_ = sc::EvaluationMetrics::of(*simulation_, evaluation);
   }
 
-  // Runs `periods` control periods with the GIL released; a signal (Ctrl-C) is seen after the period
-  // in progress, which finishes first, so the simulation stays usable.
-  void advance(int periods) {
+  // Runs `periods` control periods with the GIL released. Ctrl-C is seen after the period in
+  // progress, which finishes first, so the simulation stays usable; a period that runs longer (a
+  // large swarm) stops within about a second as the executables' do, and the simulation is then
+  // marked: its state is not a whole period's, so only reset() makes it advance again.
+  void advance(long long periods) {
+    const Busy busy(*this, "advance");
     if (periods < 0) throw swarm::InputError("periods = " + std::to_string(periods) + ": allowed >= 0");
-    for (int k = 0; k < periods; ++k) {
+    if (!broken_.empty())
+      throw std::runtime_error("this Simulation " + broken_ + ": its state is not that of a whole control period; "
+                               "reset() it (or make a new one) to advance");
+    const InterruptForwarding forwarding;
+    for (long long k = 0; k < periods; ++k) {
+      bool stopped = false;
+      int stop_signal = 0;
       {
         py::gil_scoped_release release;
-        simulation_->advance();
+        try {
+          simulation_->advance();
+        } catch (const swarm::StopRequested& stop) {
+          stopped = true;
+          stop_signal = stop.signalNumber();
+        }
       }
+      if (stopped) {
+        broken_ = "was interrupted at t = " + swarm::formatNumber(simulation_->state().time_s) +
+                  " s in the middle of a control period";
+        swarm::stopRequest().store(0);
+        if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+        if (stop_signal == SIGINT) raiseKeyboardInterrupt();  // Python's handler already ran (in the law)
+        throw std::runtime_error("the control period was stopped by a signal; this Simulation " + broken_);
+      }
+      swarm::stopRequest().store(0);  // a signal Python handles itself (or ignores) leaves no stop behind
       if (PyErr_CheckSignals() != 0) throw py::error_already_set();
     }
   }
 
+  // One Simulation, one thread at a time: advance releases the GIL, so another Python thread could
+  // otherwise step, reset or change it mid-period (which aborted the interpreter). Reads from the
+  // advancing thread itself (a Python law looking at the simulation) stay allowed.
+  void requireIdle(const char* what, bool changes) const {
+    if (busy_ == nullptr) return;
+    const bool same_thread = busy_thread_ == std::this_thread::get_id();
+    if (!changes && same_thread) return;
+    if (same_thread)
+      throw std::runtime_error(std::string("Simulation.") + what + ": called from inside " + busy_ +
+                               " of this very Simulation (a controller cannot advance, reset or change its own simulation)");
+    throw std::runtime_error(std::string("Simulation.") + what + ": this Simulation is busy in " + busy_ +
+                             " on another thread; one Simulation is used by one thread at a time (give each thread "
+                             "its own, or wait for " + busy_ + " to return)");
+  }
+
+  // Marks the simulation busy while an operation that runs the loop (and so maybe a Python law)
+  // or changes the state is under way; set and cleared under the GIL.
+  class Busy {
+   public:
+    Busy(SimulationHandle& handle, const char* what) : handle_(handle) {
+      handle_.requireIdle(what, true);
+      handle_.busy_ = what;
+      handle_.busy_thread_ = std::this_thread::get_id();
+    }
+    ~Busy() { handle_.busy_ = nullptr; }
+    Busy(const Busy&) = delete;
+    Busy& operator=(const Busy&) = delete;
+
+   private:
+    SimulationHandle& handle_;
+  };
+
   void setController(py::object fn) {
-    setLaw(fn);
+    const Busy busy(*this, "set_controller");
+    try {
+      setLaw(fn);  // a Python law runs once now
+    } catch (const swarm::StopRequested&) {
+      raiseKeyboardInterrupt();  // Ctrl-C inside it: the previous law stays
+    }
     law_ = fn;
   }
 
   // After a reset: the new simulation gets the law the old one had.
   void reset() {
+    const Busy busy(*this, "reset");
     build();
-    if (!law_.is_none()) setLaw(law_);
+    broken_.clear();
+    try {
+      if (!law_.is_none()) setLaw(law_);
+    } catch (const swarm::StopRequested&) {
+      raiseKeyboardInterrupt();
+    }
   }
 
   template <class Matrix>
-  py::array view(const Matrix& m) const { return readOnlyView(m, keeper(simulation_)); }
+  py::array view(const Matrix& m) const {
+    requireIdle("a state view", false);
+    return readOnlyView(m, keeper(simulation_));
+  }
 
  private:
   void setLaw(py::object fn) {
@@ -238,9 +443,13 @@ class SimulationHandle {
   }
 
  public:
-  py::dict grid() const { return gridInfo(simulation_->model().grid); }
+  py::dict grid() const {
+    requireIdle("grid", false);
+    return gridInfo(simulation_->model().grid);
+  }
 
   py::dict metrics() {  // the metrics.csv row now
+    requireIdle("metrics", false);
     const std::vector<std::string> columns = sc::RunRecorder::metricsColumns(*simulation_, evaluation_.get());
     std::vector<double> values(columns.size());
     sc::RunRecorder::metricsValues(*simulation_, evaluation_.get(), values.data());
@@ -251,6 +460,7 @@ class SimulationHandle {
   }
 
   py::dict profile() const {
+    requireIdle("profile", false);
     const sc::StageProfile& p = simulation_->profile();
     py::dict d;
     d["kde"] = p.kde;
@@ -266,44 +476,34 @@ class SimulationHandle {
   }
 
   py::array render(const std::string& layout, int width, int height) {
-    if (!renderer_ || renderer_->width() != width || renderer_->height() != height)
-      renderer_ = std::make_unique<swarm::render::Renderer>(width, height);
-    const swarm::render::Image& image =
-        renderer_->renderFrame(sc::RunRecorder::snapshot(*simulation_, config_.params<sc::RenderParams>()),
-                               swarm::render::parseLayout(layout));
-    py::array_t<std::uint8_t> out({image.height, image.width, 3});
-    std::memcpy(out.mutable_data(), image.rgb.data(), image.rgb.size());
-    return out;
+    requireIdle("render", false);
+    return swarm::python::renderFrame(renderer_, *simulation_, config_, layout, width, height);
   }
 
-  sc::Simulation& simulation() { return *simulation_; }
-  const sc::Simulation& simulation() const { return *simulation_; }
+  // For reads (views, figures); changes go through change() and Busy, refused while another runs.
+  const sc::Simulation& simulation() const {
+    requireIdle("a state read", false);
+    return *simulation_;
+  }
+  // A change between periods (set_target, freeze_robot), busy while it runs: set_target recomputes
+  // the targets, so a Python law runs in it.
+  template <class Change>
+  void change(const char* what, Change&& change) {
+    const Busy busy(*this, what);
+    change(*simulation_);
+  }
   sc::ScenarioConfig& config() { return config_; }
 
  private:
+  const char* busy_ = nullptr;  // the operation under way ("advance", ...), null when idle
+  std::thread::id busy_thread_;
+  std::string broken_;  // why the simulation cannot advance until reset ("" when it can)
   sc::ScenarioConfig config_;
   SimulationPtr simulation_;
   py::object law_ = py::none();  // what set_controller was given last: reset keeps it
   std::unique_ptr<swarm::render::Renderer> renderer_;
   std::unique_ptr<sc::EvaluationMetrics> evaluation_;
 };
-
-std::string toText(const py::handle& value) {
-  if (py::isinstance<py::bool_>(value)) return value.cast<bool>() ? "true" : "false";
-  if (py::isinstance<py::str>(value)) return value.cast<std::string>();
-  if (py::isinstance<py::int_>(value)) return std::string(py::str(value));
-  if (py::isinstance<py::float_>(value)) {
-    const double v = value.cast<double>();
-    return std::isinf(v) ? (v > 0 ? "inf" : "-inf") : swarm::formatNumber(v);
-  }
-  if (py::isinstance<py::list>(value) || py::isinstance<py::tuple>(value)) {
-    std::string text;
-    for (const auto& item : value) text += (text.empty() ? "" : ",") + toText(item);
-    return text;
-  }
-  throw swarm::InputError("unsupported value of type " + std::string(py::str(value.get_type().attr("__name__"))) +
-                          " (give a number, a string, a bool or a list)");
-}
 
 // The scenario outputs of the executables, written into `out`, with Ctrl-C seen within ~50 ms: the
 // run goes on a worker thread, this thread checks for signals, and an interrupt stops the run as
@@ -386,14 +586,21 @@ PYBIND11_MODULE(_swarmfield, m) {
   py::register_exception_translator([](std::exception_ptr p) {
     try {
       if (p) std::rethrow_exception(p);
-    } catch (const swarm::InputError& e) {
-      PyErr_SetString(PyExc_ValueError, e.what());
+    } catch (const swarm::InputError& e) {  // messages may quote input: valid UTF-8 with escapes, as Python needs
+      PyErr_SetString(PyExc_ValueError, swarm::printableText(e.what()).c_str());
     } catch (const swarm::ContractError& e) {
-      PyErr_SetString(PyExc_RuntimeError, (std::string("internal error (a bug, please report it): ") + e.what()).c_str());
+      PyErr_SetString(PyExc_RuntimeError,
+                      ("internal error (a bug, please report it): " + swarm::printableText(e.what())).c_str());
     } catch (const sc::NumericalFault& e) {
-      PyErr_SetString(numerical_fault.ptr(), e.what());
+      PyErr_SetString(numerical_fault.ptr(), swarm::printableText(e.what()).c_str());
     } catch (const ControllerError& e) {
-      PyErr_SetString(controller_error.ptr(), e.what());
+      PyErr_SetString(controller_error.ptr(), swarm::printableText(e.what()).c_str());
+    } catch (const py::builtin_exception&) {
+      throw;  // pybind11's own (TypeError, ...): its translator
+    } catch (const std::bad_alloc&) {
+      throw;  // MemoryError
+    } catch (const std::runtime_error& e) {
+      PyErr_SetString(PyExc_RuntimeError, swarm::printableText(e.what()).c_str());
     }
   });
 
@@ -421,6 +628,7 @@ PYBIND11_MODULE(_swarmfield, m) {
       .def(py::init<const ConfigHandle&>())
       .def("advance", &SimulationHandle::advance, py::arg("periods") = 1)
       .def("reset", [](SimulationHandle& s, py::object seed) {
+        s.requireIdle("reset", true);
         if (!seed.is_none()) sc::setParameter(s.config(), "seed", toText(seed), "reset");
         s.reset();
       }, py::arg("seed") = py::none())
@@ -443,14 +651,19 @@ PYBIND11_MODULE(_swarmfield, m) {
       .def("metrics", &SimulationHandle::metrics)
       .def("profile", &SimulationHandle::profile)
       .def("positions_hash", [](SimulationHandle& s) { return std::to_string(swarm::hashArray(s.simulation().state().positions_m)); })
-      .def("set_target", [](SimulationHandle& s, py::array_t<double, py::array::c_style | py::array::forcecast> a) {
+      .def("set_target", [](SimulationHandle& s, py::object target) {
+        s.requireIdle("set_target", true);
+        const RealArray a = realArray(target, "set_target");
+        if (!a) throw swarm::InputError("set_target: expected a 2-D array of numbers (ny x nx)");
         if (a.ndim() != 2)
           throw swarm::InputError("set_target: expected a 2-D array (ny x nx), got " + std::to_string(a.ndim()) + " dimensions");
         swarm::GridField raw(a.shape(0), a.shape(1));
         std::memcpy(raw.data(), a.data(), static_cast<std::size_t>(raw.size()) * sizeof(double));
-        s.simulation().setTarget(raw, "set_target");
+        s.change("set_target", [&](sc::Simulation& simulation) { simulation.setTarget(raw, "set_target"); });
       })
-      .def("freeze_robot", [](SimulationHandle& s, int index) { s.simulation().freezeRobot(index); })
+      .def("freeze_robot", [](SimulationHandle& s, int index) {
+        s.change("freeze_robot", [&](sc::Simulation& simulation) { simulation.freezeRobot(index); });
+      })
       .def("set_controller", &SimulationHandle::setController)
       .def("render", &SimulationHandle::render, py::arg("layout"), py::arg("width"), py::arg("height"));
 
@@ -486,19 +699,36 @@ PYBIND11_MODULE(_swarmfield, m) {
   m.def("_parameters", [] {
     py::list out;
     const sc::ScenarioConfig defaults;
-    for (const sc::ParameterSpec* spec : sc::parameterSpecs()) {
-      py::dict d;
-      d["name"] = spec->name;
-      d["unit"] = spec->unit;
-      d["help"] = spec->help;
-      d["allowed"] = spec->allowed;
-      d["section"] = spec->section;
-      d["default"] = spec->format(defaults);
-      out.append(d);
-    }
+    for (const sc::ParameterSpec* spec : sc::parameterSpecs()) out.append(swarm::python::parameterRow(*spec, defaults));
     return out;
   });
-  m.def("_positions_hash", [](py::array_t<double, py::array::c_style | py::array::forcecast> a) {
+  m.def("_optimal_assignment", [](py::array_t<double, py::array::c_style | py::array::forcecast> robots,
+                                  py::array_t<double, py::array::c_style | py::array::forcecast> goals, double width_m,
+                                  double height_m) {
+    const auto points = [](const py::array_t<double, py::array::c_style | py::array::forcecast>& a, const char* what) {
+      if (a.ndim() != 2 || a.shape(1) != 2)
+        throw swarm::InputError(std::string("optimal_assignment: ") + what + " must be an N x 2 array of positions in m");
+      swarm::PointArray out(a.shape(0), 2);
+      std::memcpy(out.data(), a.data(), static_cast<std::size_t>(out.size()) * sizeof(double));
+      return out;
+    };
+    const swarm::PointArray x = points(robots, "robots"), g = points(goals, "goals");
+    std::vector<int> goal_of_robot;
+    swarm::control::AssignmentResult result;
+    {
+      py::gil_scoped_release release;
+      swarm::control::OptimalAssignment solver(width_m, height_m);
+      result = solver.solve(x, g, goal_of_robot);
+    }
+    py::array_t<std::int64_t> assignment(static_cast<py::ssize_t>(goal_of_robot.size()));
+    for (std::size_t i = 0; i < goal_of_robot.size(); ++i) assignment.mutable_at(static_cast<py::ssize_t>(i)) = goal_of_robot[i];
+    return py::make_tuple(assignment, result.cost_m2, result.optimality_gap_bound_m2);
+  });
+  swarm::python::bindLearning(m);
+  swarm::python::bindPlots(m);
+  m.def("_positions_hash", [](py::object positions) {
+    const RealArray a = realArray(positions, "positions_hash");
+    if (!a) throw swarm::InputError("positions_hash: expected an array of numbers");
     return std::to_string(swarm::hashBytes(a.data(), static_cast<std::size_t>(a.size()) * sizeof(double)));
   });
 }

@@ -1,6 +1,10 @@
 #include <swarm/scenario/evaluation.hpp>
 
+#include <swarm/scenario/bin_counts.hpp>
+#include <swarm/common/format.hpp>
+#include <swarm/common/text.hpp>
 #include <swarm/scenario/outputs.hpp>
+#include <swarm/scenario/parts/density_kernel.hpp>
 #include <swarm/scenario/registry.hpp>
 #include <swarm/scenario/simulation.hpp>
 
@@ -159,13 +163,32 @@ double referenceBandwidth_m(const EvaluationParams& params, const engine::Arena&
   return kPaperBandwidth_m * std::sqrt(arena.width_m * arena.height_m);
 }
 
+const char* settlingMetricName(SettlingMetric metric) {
+  switch (metric) {
+    case SettlingMetric::Hellinger: return "hellinger";
+    case SettlingMetric::TotalVariation: return "total_variation";
+    case SettlingMetric::L2Error: return "l2_error";
+    case SettlingMetric::L2Reference: return "l2_error_reference";
+    case SettlingMetric::SlicedW2: return "sw2_m";
+  }
+  throw ContractError("settlingMetricName: unknown metric");
+}
+
+std::pair<int, int> metricBins(const EvaluationParams& params, const control::Grid& grid) {
+  return resolveBinCounts(params.metric_bins_x, params.metric_bins_y, grid);
+}
+
 EvaluationMetrics::EvaluationMetrics(const SimulationModel& model, const EvaluationParams& params,
                                      const control::KernelDensityEstimator* run_kde, bool p_hat_is_run_kde)
     : model_(model),
       reference_bandwidth_m_(::swarm::scenario::referenceBandwidth_m(params, model.arena)),
       run_kde_(run_kde),
       sliced_(model.grid, model.robots, control::SlicedWassersteinOptions{params.sliced_directions, 4}),
-      region_(model.grid, params.region_mass_fraction, model.robots) {
+      region_(model.grid, params.region_mass_fraction, model.robots),
+      bins_(model.grid, ::swarm::scenario::metricBins(params, model.grid).first,
+            ::swarm::scenario::metricBins(params, model.grid).second,
+            model.obstacle_mask),
+      params_(params) {
   // The run's own estimate is exactly the reference one (the central KDE at this bandwidth, by the
   // same method): its p_hat is reused whenever every robot is counted.
   reuse_estimate_ = p_hat_is_run_kde && run_kde != nullptr && run_kde->bandwidth() == reference_bandwidth_m_ &&
@@ -180,6 +203,8 @@ EvaluationMetrics::EvaluationMetrics(const SimulationModel& model, const Evaluat
   last_target_ = model.grid.zeros();
   last_target_.setConstant(-1.0);  // no target yet: the first sample sets it
   if (model.plant_traits.bodies) overlap_counter_.emplace(model.world, model.robots);
+  histogram_ = Eigen::VectorXd::Zero(bins_.binCount());
+  target_masses_ = Eigen::VectorXd::Zero(bins_.binCount());
 }
 
 EvaluationMetrics::~EvaluationMetrics() = default;
@@ -205,13 +230,51 @@ void registerEvaluationSection(PartRegistry& registry) {
                &EvaluationParams::sliced_directions, 2, 180)
       .number("region-mass", "",
               "the target region of region_robot_fraction: p*'s highest-density level set holding this much of its mass",
-              &EvaluationParams::region_mass_fraction, Range{0, 1, true, false, false});
+              &EvaluationParams::region_mass_fraction, Range{0, 1, true, false, false})
+      .add(binCountsParameter<EvaluationParams>(
+          "metric-bins", "bins of the hellinger and total_variation columns (the robots' histogram against p*'s bin masses)",
+          &EvaluationParams::metric_bins_x, &EvaluationParams::metric_bins_y))
+      .option("settling-metric", "the metric of the settling time in summary.json", &EvaluationParams::settling_metric,
+              "metric",
+              {{"hellinger", SettlingMetric::Hellinger},
+               {"total-variation", SettlingMetric::TotalVariation},
+               {"l2-error", SettlingMetric::L2Error},
+               {"l2-error-reference", SettlingMetric::L2Reference},
+               {"sw2", SettlingMetric::SlicedW2}})
+      .number("settling-epsilon", "",
+              "the settling time is the first sample time from which the settling metric stays at or below this "
+              "(the metric's own unit: 1/m for the L2 errors, m for sw2)",
+              &EvaluationParams::settling_epsilon, Range::positive());
+  // The bins must divide the grid (their masses are whole cells): refused before the run.
+  section.validate = [](const SectionCheck& check) {
+    const EvaluationParams& e = check.params<EvaluationParams>();
+    if (!e.enabled) return;
+    checkBinCountsDivide("metric-bins", e.metric_bins_x, e.metric_bins_y, check.model.grid);
+    // What these metrics derive from the model is checked with it: the reference kernel's bandwidth
+    // and the sliced distance's projections.
+    const EvaluationParams& params = e;
+    const ModelSpec& m = check.model;
+    const std::string off = "; or evaluation-metrics = false";
+    try {
+      checkBandwidth(referenceBandwidth_m(params, m.arena),
+                     params.reference_bandwidth_m > 0.0 ? "reference-bandwidth"
+                                                        : "reference-bandwidth (0: 0.045 m x sqrt(arena area / 1 m^2))",
+                     m, nullptr);
+      control::SlicedWasserstein::checkSizes(
+          m.grid, m.robots, control::SlicedWassersteinOptions{params.sliced_directions, 4},
+          "arena-width = " + formatNumber(m.arena.width_m) + " m, arena-height = " + formatNumber(m.arena.height_m) +
+              " m, grid = " + std::to_string(m.grid.nx) + "x" + std::to_string(m.grid.ny) + ", sliced-directions = " +
+              std::to_string(params.sliced_directions) + ": cells of very unequal sides; use a grid with cells closer to square");
+    } catch (const InputError& error) {
+      throw InputError(error.what() + off);
+    }
+  };
   registry.add(std::move(section));
 }
 
 std::vector<std::string> EvaluationMetrics::columns() {
   std::vector<std::string> columns{"sw2_m", "region_robot_fraction", "region_target_mass", "l2_error_reference",
-                                   "engine_contacts", "engine_max_overlap"};
+                                   "engine_contacts", "engine_max_overlap", "hellinger", "total_variation"};
   if (columns.size() != kColumnCount) throw ContractError("EvaluationMetrics::kColumnCount is out of date");
   return columns;
 }
@@ -224,7 +287,13 @@ void EvaluationMetrics::sample(const SimulationState& s, const engine::ContactSt
     last_target_ = s.p_star;
     sliced_.setTarget(s.p_star);
     region_.setTarget(s.p_star);
+    control::binMasses(bins_, s.p_star, target_masses_);
   }
+  // The robots that count (failed ones in vanish mode are gone from the swarm's density too).
+  const Eigen::Index counted =
+      control::binHistogram(bins_, s.positions_m, histogram_, s.all_counted ? nullptr : &s.counted);
+  const double hellinger = counted > 0 ? control::hellingerDistance(histogram_, target_masses_) : 1.0;
+  const double total_variation = counted > 0 ? control::totalVariationDistance(histogram_, target_masses_) : 1.0;
   const double sw2 = sliced_.distance(s.positions_m);
   // Counted in sub-cells for the sliced distance, the robots need no second pass for the region.
   const bool nested = (sliced_.subcellsPerCell() & (sliced_.subcellsPerCell() - 1)) == 0;
@@ -251,7 +320,16 @@ void EvaluationMetrics::sample(const SimulationState& s, const engine::ContactSt
   values[3] = l2_reference;
   values[4] = engine_contacts.touching_pairs;
   values[5] = engine_contacts.max_penetration_m;
-  if (samples_ == 0) first_sw2_ = sw2, first_l2_reference_ = l2_reference;
+  values[6] = hellinger;
+  values[7] = total_variation;
+  const double settling[] = {hellinger, total_variation, s.l2_error, l2_reference, sw2};
+  if (!(settling[static_cast<int>(params_.settling_metric)] <= params_.settling_epsilon))
+    settled_since_s_.reset();
+  else if (!settled_since_s_)
+    settled_since_s_ = s.time_s;
+  last_hellinger_ = hellinger;
+  last_total_variation_ = total_variation;
+  if (samples_ == 0) first_sw2_ = sw2, first_l2_reference_ = l2_reference, first_hellinger_ = hellinger;
   last_sw2_ = sw2;
   last_region_fraction_ = region_fraction;
   last_l2_reference_ = l2_reference;
@@ -274,6 +352,13 @@ void EvaluationMetrics::writeSummary(JsonObject& summary) const {
       .add("reference_bandwidth_m", reference_bandwidth_m_)
       .add("l2_error_reference_initial", first_l2_reference_)
       .add("l2_error_reference_final", last_l2_reference_)
+      .add("hellinger_initial", first_hellinger_)
+      .add("hellinger_final", last_hellinger_)
+      .add("total_variation_final", last_total_variation_)
+      .add("metric_bins", std::to_string(bins_.binsX()) + "x" + std::to_string(bins_.binsY()))
+      .add("settling_metric", settlingMetricName(params_.settling_metric))
+      .add("settling_epsilon", params_.settling_epsilon)
+      .addRaw("settling_time_s", settlingTime_s() ? jsonNumber(*settlingTime_s()) : "null")
       .add("reference_estimate_reused", reuse_estimate_)
       .add("reference_from_run_bins_samples", reference_from_run_bins_)
       .add("contacts_final", overlaps_.contacts)

@@ -9,6 +9,7 @@
 #include <swarm/scenario/version.hpp>
 
 #include <swarm/common/stop.hpp>
+#include <swarm/common/text.hpp>
 
 #include <chrono>
 #include <cmath>
@@ -80,6 +81,15 @@ std::string parameterCatalogText() {
   for (const auto& r : registry.plants()) text += "part plant " + r.name + "\n";
   for (const auto& r : registry.estimators()) text += "part estimator " + r.name + "\n";
   for (const auto& r : registry.controllers()) text += "part controller " + r.name + "\n";
+  // What a robot running each law must know (the benchmark's column), from the law's own traits: on a
+  // central estimator, and where it differs on one that makes each robot's own estimate.
+  for (const auto& r : registry.controllers()) {
+    const std::string central = controllerKnowledgeText(r.traits, false), local = controllerKnowledgeText(r.traits, true);
+    text += "knowledge controller " + r.name + " " + central + "\n";
+    if (local != central) text += "knowledge controller-on-local-estimates " + r.name + " " + local + "\n";
+  }
+  for (const auto& r : registry.estimators())
+    if (r.traits.local_estimates) text += "local-estimates estimator " + r.name + "\n";
   for (const auto& r : registry.targetSchedules()) text += "part target-schedule " + r.name + "\n";
   return text;
 }
@@ -121,7 +131,8 @@ ParsedCommandLine parseCommandLine(const ScenarioDefinition& definition, int arg
     }
     if (args[i] == "--list-parameters") {  // for sweeps over programs with parts of their own
       parsed.exit_now = true;
-      parsed.printed = parameterCatalogText();
+      parsed.printed = parameterCatalogText() +
+                       (definition.not_batchable.empty() ? "" : "not-batchable " + definition.not_batchable + "\n");
       return parsed;
     }
     if (args[i] == "--config" || args[i].rfind("--config=", 0) == 0) {
@@ -169,8 +180,8 @@ ParsedCommandLine parseCommandLine(const ScenarioDefinition& definition, int arg
     std::string value;
     if (arg.find('=') != std::string::npos) {
       value = arg.substr(arg.find('=') + 1);
-    } else if (spec->is_switch) {
-      value = "true";
+    } else if (spec->is_switch) {  // --fields, or --fields false as docs/usage.md writes it
+      value = i + 1 < args.size() && parseBooleanWord(args[i + 1]) ? args[++i] : "true";
     } else {
       if (i + 1 >= args.size()) throw InputError("--" + spec->name + " needs a value (" + spec->allowed + ")");
       value = args[++i];
@@ -363,14 +374,15 @@ const std::atomic<int>* installStopSignalHandlers(bool restart_interrupted_calls
 int runProgram(const std::string& program, const std::function<int()>& body) {
   try {
     return body();
-  } catch (const InputError& error) {
-    std::fprintf(stderr, "%s: error: %s\n", program.c_str(), error.what());
+  } catch (const InputError& error) {  // messages may quote input: printed escaped
+    std::fprintf(stderr, "%s: error: %s\n", program.c_str(), printableText(error.what()).c_str());
     return kExitBadInput;
   } catch (const ContractError& error) {
-    std::fprintf(stderr, "%s: internal error (a bug, please report it): %s\n", program.c_str(), error.what());
+    std::fprintf(stderr, "%s: internal error (a bug, please report it): %s\n", program.c_str(),
+                 printableText(error.what()).c_str());
     return kExitRuntimeError;
   } catch (const std::exception& error) {
-    std::fprintf(stderr, "%s: error: %s\n", program.c_str(), error.what());
+    std::fprintf(stderr, "%s: error: %s\n", program.c_str(), printableText(error.what()).c_str());
     return kExitRuntimeError;
   }
 }

@@ -10,13 +10,14 @@ The configuration has the command line's parameters, names, ranges and messages 
 docs/python.md is the reference.
 """
 import json as _json
+import os as _os
 import tomllib as _tomllib
 
 from . import _swarmfield
 from ._swarmfield import ControllerError, NumericalFault
 
-__all__ = ["Config", "Simulation", "run", "parts", "parameters", "scenarios", "positions_hash", "ControllerError",
-           "NumericalFault"]
+__all__ = ["Config", "Simulation", "run", "parts", "parameters", "scenarios", "positions_hash", "write_line_plot",
+           "ControllerError", "NumericalFault"]
 
 
 class Config:
@@ -133,7 +134,8 @@ def run(config=None, out=None, scenario=None, controller=None, **params):
     config = _config_of(config, scenario, params)
     if out is None:
         out = "out/" + config.scenario
-    with open(_swarmfield._run(config._config, str(out), controller)) as summary:
+    out = _os.fsdecode(_os.fspath(out))  # a str, a pathlib.Path or bytes: the same directory (str(b"d") is "b'd'")
+    with open(_swarmfield._run(config._config, out, controller)) as summary:
         return _json.load(summary)
 
 
@@ -152,6 +154,30 @@ def parameters():
     return _swarmfield._parameters()
 
 
+def optimal_assignment(robots, goals, arena=(1.0, 1.0)):
+    """The exact optimal-transport assignment of N robots to N goals (squared distance), as the
+    `assignment` controller solves it (LEMON's network simplex with an optimality certificate).
+
+    robots, goals: N x 2 arrays of positions in m inside the arena (width, height) in m. Returns
+    (assignment, cost, gap): goal assignment[i] for robot i, the cost sum |x_i - g_assignment[i]|^2
+    in m^2, and a bound on how far the optimum can lie below it (the solver's integer costs)."""
+    return _swarmfield._optimal_assignment(robots, goals, float(arena[0]), float(arena[1]))
+
+
+def write_line_plot(path, series, title="", x_label="x", y_label="y", log_y=False, size=(1280, 720)):
+    """A line chart (PNG, and the same as SVG beside it) with the renderer of the executables' plots:
+    series is a list of dicts with x, y, and optionally label, y_low and y_high (a shaded band)."""
+    width, height = size
+    _swarmfield._write_line_plot(str(path), list(series), title, x_label, y_label, bool(log_y), int(width), int(height))
+
+
 def positions_hash(positions):
     """The FNV-1a hash of an N x 2 float64 array, as summary.json's final_positions_hash."""
     return _swarmfield._positions_hash(positions)
+
+
+# The learning environment (docs/learning.md): swarmfield.env.ParallelEnv, swarmfield.VectorEnv.
+from . import env  # noqa: E402  (after Config and _config_of, which it uses)
+from .env import VectorEnv  # noqa: E402
+
+__all__ += ["env", "VectorEnv"]

@@ -87,8 +87,15 @@ ScenarioCatalog ScenarioCatalog::parse(const std::string& listing) {
     if (kind == "parameter" && lines >> a) catalog.parameters[a] = a;
     else if (kind == "alias" && lines >> a >> b) catalog.parameters[a] = b;
     else if (kind == "part" && lines >> a >> b) catalog.parts[a].push_back(b);
+    else if (kind == "knowledge" && lines >> a >> b && (a == "controller" || a == "controller-on-local-estimates")) {
+      std::string text;
+      std::getline(lines, text);
+      (a == "controller" ? catalog.controller_knowledge : catalog.controller_knowledge_local)[b] = trim(text);
+    } else if (kind == "local-estimates" && lines >> a >> b && a == "estimator") catalog.local_estimators.insert(b);
+    else if (kind == "not-batchable") std::getline(lines >> std::ws, catalog.not_batchable);
     else throw std::runtime_error("--list-parameters printed an unexpected line starting '" + kind + "'");
   }
+  if (catalog.parameters.empty()) throw std::runtime_error("--list-parameters listed no parameter");
   return catalog;
 }
 
@@ -109,6 +116,25 @@ std::string ScenarioCatalog::suggest(const std::string& key) const {
   return "did you mean '" + best_name + "'?";
 }
 
+std::string ScenarioCatalog::suggestPart(const std::string& kind, const std::string& name) const {
+  std::size_t best = std::string::npos;
+  std::string best_name;
+  for (const std::string& known : partsOf(kind)) {
+    const std::size_t d = editDistance(name, known);
+    if (d < best) best = d, best_name = known;
+  }
+  if (best_name.empty() || best > std::max<std::size_t>(2, name.size() / 3)) return "";
+  return "did you mean '" + best_name + "'?";
+}
+
+std::string ScenarioCatalog::knowledgeOf(const std::string& controller, const std::string& estimator) const {
+  if (local_estimators.count(estimator) != 0)
+    if (const auto local = controller_knowledge_local.find(controller); local != controller_knowledge_local.end())
+      return local->second;
+  const auto central = controller_knowledge.find(controller);
+  return central == controller_knowledge.end() ? "" : central->second;
+}
+
 const std::vector<std::string>& ScenarioCatalog::partsOf(const std::string& kind) const {
   static const std::vector<std::string> none;
   const auto it = parts.find(kind);
@@ -123,17 +149,55 @@ ScenarioCatalog queryScenarioCatalog(const std::string& executable) {
     throw InputError(executable + " is not a scenario program: it does not list its parameters (--list-parameters exit " +
                      std::to_string(code) + (listing.empty() ? "" : ": " + listing.substr(0, 300)) +
                      "); a scenario is transport, obstacles, ... or a program of one's own built on swarm::scenario");
+  ScenarioCatalog catalog;
   try {
-    return ScenarioCatalog::parse(listing);
+    catalog = ScenarioCatalog::parse(listing);
   } catch (const std::runtime_error& error) {
     throw InputError(executable + " is not a scenario program: " + error.what());
   }
+  // A program whose run is not one scenario run (crowding: two runs and a comparison) cannot be read
+  // back by a batch: refused before anything runs, with its own reason.
+  if (!catalog.not_batchable.empty())
+    throw InputError(executable + " cannot be run by a batch tool: " + catalog.not_batchable);
+  return catalog;
 }
 
 void ScenarioProgram::requirePart(const std::string& kind, const std::string& part, const std::string& flag) const {
   const std::vector<std::string>& known = catalog.partsOf(kind);
-  if (std::find(known.begin(), known.end(), part) == known.end())
-    throw InputError(flag + ": unknown " + kind + " '" + part + "' of " + name + "; " + name + " has " + joinNames(known));
+  if (std::find(known.begin(), known.end(), part) == known.end()) {
+    const std::string hint = catalog.suggestPart(kind, part);
+    throw InputError(flag + ": unknown " + kind + " '" + part + "' of " + name + (hint.empty() ? "" : " (" + hint + ")") +
+                     "; " + name + " has " + joinNames(known));
+  }
+}
+
+ScenarioFacts queryScenarioFacts(const std::string& executable, const std::string& scenario,
+                                 const std::vector<std::string>& query) {
+  std::string printed;
+  if (runCapture(executable, query, &printed) != 0) {
+    while (!printed.empty() && printed.back() == '\n') printed.pop_back();
+    throw InputError("the parameters are rejected by " + scenario + ": " + printed);
+  }
+  toml::table config;
+  try {
+    config = toml::parse(printed);
+  } catch (const toml::parse_error& e) {
+    throw std::runtime_error(scenario + " --print-config did not print TOML: " + std::string(e.description()));
+  }
+  const auto number = [&](const char* key) {
+    const auto v = config[key].value<double>();
+    if (!v) throw std::runtime_error(std::string("--print-config of the scenario lacks '") + key + "'");
+    return *v;
+  };
+  ScenarioFacts facts;
+  facts.robots = number("robots");
+  facts.area_m2 = number("arena-width") * number("arena-height");
+  facts.sigma = number("sigma");
+  facts.duration_s = number("duration");
+  facts.estimator = config["estimator"].value<std::string>().value_or("");
+  facts.settling_metric = config["settling-metric"].value<std::string>().value_or("");
+  facts.settling_epsilon = config["settling-epsilon"].value<double>().value_or(kNaN);
+  return facts;
 }
 
 std::string gridScenario(const std::string& text, const std::string& path) {

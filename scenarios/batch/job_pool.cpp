@@ -162,10 +162,32 @@ std::string joinArguments(const std::vector<std::string>& arguments) {
   return text;
 }
 
+std::string normaliseOutputDirectory(const std::string& dir) {
+  if (dir.empty()) return dir;
+  std::error_code ec;
+  fs::path path = fs::weakly_canonical(fs::absolute(dir, ec), ec);
+  if (ec) path = fs::absolute(dir, ec).lexically_normal();
+  std::string text = path.string();
+  while (text.size() > 1 && text.back() == '/') text.pop_back();
+  return text;
+}
+
+namespace {
+
+// The arguments with the value of --out in its normal spelling.
+std::vector<std::string> withNormalOut(std::vector<std::string> arguments) {
+  for (std::size_t i = 0; i + 1 < arguments.size(); ++i)
+    if (arguments[i] == "--out") arguments[i + 1] = normaliseOutputDirectory(arguments[i + 1]);
+  return arguments;
+}
+
+}  // namespace
+
 bool runIsComplete(const std::string& run_dir, const std::vector<std::string>& arguments) {
   // run.json is the run's own record of what ran and whether it finished (docs/reliability.md).
   const auto manifest = readRunManifest(run_dir);
-  if (!manifest || manifest->state != "complete" || manifest->arguments != arguments) return false;
+  if (!manifest || manifest->state != "complete" || withNormalOut(manifest->arguments) != withNormalOut(arguments))
+    return false;
   const auto summary = readSummary(run_dir + "/summary.json");
   return summary && !summary->interrupted;
 }
@@ -281,7 +303,10 @@ PoolResult runPool(const std::string& executable, const std::vector<RunSpec>& ru
         ++result.not_started;  // interrupted: rerun next time
       } else {
         ++result.failed;
-        result.failures.emplace_back(p.run->name, p.dir + "/log.txt");
+        result.failures.emplace_back(p.run->name, p.dir + "/log.txt" +
+                                                      (code == 0 ? std::string(" (it exited 0 without leaving a complete "
+                                                                               "run.json and summary.json there)")
+                                                                 : ""));
       }
     }
   } catch (...) {
@@ -303,18 +328,23 @@ std::string finalLine(const std::string& prefix, const PoolResult& r, double sec
   return buf;
 }
 
-void checkSettingAccepted(const std::string& executable, const std::string& scenario, std::vector<std::string> query,
-                          const std::string& setting, const std::vector<Assignment>& varied) {
+std::optional<std::string> settingRejection(const std::string& executable, std::vector<std::string> query,
+                                            const std::vector<Assignment>& varied) {
   for (const auto& [k, v] : varied) query.push_back("--set"), query.push_back(k + "=" + v);
   std::string text;
-  if (runCapture(executable, query, &text) != 0) {
-    while (!text.empty() && text.back() == '\n') text.pop_back();
-    throw InputError("setting '" + setting + "' is rejected by " + scenario + ": " + text);
-  }
+  if (runCapture(executable, query, &text) == 0) return std::nullopt;
+  while (!text.empty() && text.back() == '\n') text.pop_back();
+  return text;
+}
+
+void checkSettingAccepted(const std::string& executable, const std::string& scenario, std::vector<std::string> query,
+                          const std::string& setting, const std::vector<Assignment>& varied) {
+  if (const auto text = settingRejection(executable, std::move(query), varied))
+    throw InputError("setting '" + setting + "' is rejected by " + scenario + ": " + *text);
 }
 
 BatchRuns runReportBatch(const std::string& tool, const std::string& executable, const std::vector<RunSpec>& runs,
-                         const std::string& out, const std::string& runs_dir, int jobs) {
+                         const std::string& out, const std::string& runs_dir, int jobs, bool write_runs_csv) {
   makeWritableDirectory(runs_dir);
   PoolOptions pool;
   pool.jobs = jobs;
@@ -324,7 +354,7 @@ BatchRuns runReportBatch(const std::string& tool, const std::string& executable,
   for (const auto& [name, log] : batch.result.failures)
     std::fprintf(stderr, "%s: run %s failed; see %s\n", tool.c_str(), name.c_str(), log.c_str());
   batch.figures = readAllRunFigures(runs, runs_dir, tool);
-  writeFileAtomically(out + "/runs.csv", sweepCsv(runs, batch.figures));
+  if (write_runs_csv) writeFileAtomically(out + "/runs.csv", sweepCsv(runs, batch.figures));
   return batch;
 }
 

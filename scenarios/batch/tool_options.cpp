@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstdlib>
 
+#include <swarm/common/text.hpp>
 #include <swarm/common/types.hpp>
 #include <swarm/scenario/config.hpp>
 
@@ -29,7 +30,11 @@ ToolOption textOption(std::string flag, std::string value_name, std::string help
 
 ToolOption switchOption(std::string flag, std::string help, bool& target) {
   ToolOption option{std::move(flag), "", std::move(help), nullptr};
-  option.apply = [&target](const std::string&) { target = true; };
+  option.apply = [&target](const std::string& value) {
+    const std::optional<bool> word = value.empty() ? std::optional<bool>(true) : parseBooleanWord(value);
+    if (!word) throw InputError("not a boolean; allowed: true or false (or the switch alone)");
+    target = *word;
+  };
   return option;
 }
 
@@ -90,9 +95,10 @@ void parseToolOptions(int argc, const char* const* argv, const std::vector<ToolO
     }
     std::string value;
     if (eq != std::string::npos) {
-      if (it->value_name.empty()) throw InputError("--" + flag + " takes no value");
-      value = arg.substr(eq + 1);
-    } else if (!it->value_name.empty()) {
+      value = arg.substr(eq + 1);  // a switch reads it as a boolean
+    } else if (it->value_name.empty()) {  // a switch: alone, or followed by true / false
+      if (i + 1 < argc && parseBooleanWord(argv[i + 1])) value = argv[++i];
+    } else {
       if (i + 1 >= argc) throw InputError("--" + flag + " needs a value (" + it->value_name + ")");
       value = argv[++i];
     }
@@ -102,6 +108,22 @@ void parseToolOptions(int argc, const char* const* argv, const std::vector<ToolO
       throw InputError("--" + flag + (value.empty() ? "" : " = '" + value + "'") + ": " + error.what());
     }
   }
+}
+
+std::vector<std::string> parseNameList(const std::string& text, const std::string& flag) {
+  std::vector<std::string> names;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t comma = text.find(',', start);
+    const std::string name = trim(text.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
+    if (name.empty()) throw InputError(flag + ": an empty name in '" + text + "'");
+    if (std::find(names.begin(), names.end(), name) != names.end())
+      throw InputError(flag + ": '" + name + "' is listed twice; give each once");
+    names.push_back(name);
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return names;
 }
 
 std::string toolOptionsHelp(const std::vector<ToolOption>& options) {

@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include "../common/input_error_text.hpp"
+
 namespace swarm::scenario {
 namespace {
 
@@ -155,6 +157,36 @@ TEST(Registry, AnEstimateThatLosesTheSwarmIsWarnedAboutOnce) {
   EXPECT_EQ(lost(simulation), 1);
 }
 
+// A law that steers by headings is refused on a plant without them, by name, before anything is
+// built, and runs on diff-drive.
+TEST(Registry, ALawThatNeedsHeadingsIsRefusedOnAPlantWithoutThem) {
+  static const bool registered = [] {
+    ControllerRegistration r;
+    r.name = "test-heading-law";
+    r.description = "zero targets, but declares that it steers by headings";
+    r.traits.knowledge = RobotKnowledge::OwnPosition;
+    r.traits.needs_headings = true;
+    r.build = [](const PartBuildContext& context) { return PartRegistry::instance().controller("none").build(context); };
+    registerPart(std::move(r));
+    return true;
+  }();
+  ASSERT_TRUE(registered);
+  ScenarioConfig c;
+  c.params<SwarmParams>().robots = 20;
+  c.params<ModelParams>().controller = "test-heading-law";
+  for (const char* plant : {"ideal", "box2d", "double-integrator"}) {
+    c.params<ModelParams>().plant = plant;
+    const std::string error = swarm::test::inputErrorText([&] { validateConfig(c); });
+    EXPECT_NE(error.find("steers by the robots' headings, which plant '" + std::string(plant) + "' does not have"),
+              std::string::npos)
+        << plant << ": " << error;
+  }
+  c.params<ModelParams>().plant = "diff-drive";
+  Simulation simulation(c);
+  simulation.advance();
+  EXPECT_EQ(simulation.state().steps, 1);
+}
+
 TEST(Registry, EveryBuiltInPartIsListed) {
   const PartRegistry& r = PartRegistry::instance();
   const auto names = [](const auto& registrations) {
@@ -164,13 +196,14 @@ TEST(Registry, EveryBuiltInPartIsListed) {
   };
   EXPECT_EQ(names(r.plants()), (std::vector<std::string>{"box2d", "ideal", "diff-drive", "double-integrator"}));
   const auto estimators = names(r.estimators());  // then any a test registered (test-lossy)
-  EXPECT_EQ(std::vector<std::string>(estimators.begin(), estimators.begin() + 3),
-            (std::vector<std::string>{"kde", "consensus", "local-kde"}));
+  EXPECT_EQ(std::vector<std::string>(estimators.begin(), estimators.begin() + 4),
+            (std::vector<std::string>{"kde", "consensus", "local-kde", "density-filter"}));
   const auto controllers = names(r.controllers());
-  EXPECT_EQ(std::vector<std::string>(controllers.begin(), controllers.begin() + 4),
-            (std::vector<std::string>{"feedback", "none", "feedback-repulsion", "feedback-local"}));
+  EXPECT_EQ(std::vector<std::string>(controllers.begin(), controllers.begin() + 8),
+            (std::vector<std::string>{"feedback", "none", "feedback-repulsion", "feedback-local", "markov", "psg-imc",
+                                      "assignment", "field-diffusion"}));
   EXPECT_EQ(names(r.targetSchedules()), (std::vector<std::string>{"static", "relay", "moving-blob"}));
-  EXPECT_EQ(names(r.behaviours()), (std::vector<std::string>{"failures", "stuck"}));
+  EXPECT_EQ(names(r.behaviours()), (std::vector<std::string>{"failures", "stuck", "effort"}));
 }
 
 }  // namespace

@@ -26,6 +26,9 @@ struct ScenarioDefinition {
   std::function<void(ScenarioConfig&)> set_defaults;
   // Obstacles of the scenario's own, added to the configuration's (empty = none).
   std::function<std::vector<engine::Obstacle>(const ScenarioConfig&)> make_obstacles;
+  // Why a batch tool cannot run this program ("" if it can): a program whose run is not one scenario
+  // run in its directory (crowding: two runs and a comparison). --list-parameters says so.
+  std::string not_batchable = "";
 };
 
 // A configuration holding the scenario's defaults (none of them counts as set by the user).
@@ -53,7 +56,10 @@ struct ParsedCommandLine {
 };
 
 // What --list-parameters prints: one line per parameter ("parameter NAME"), alias ("alias ALIAS
-// NAME") and part ("part KIND NAME") of this process's registry.
+// NAME") and part ("part KIND NAME") of this process's registry, and per controller what its robots
+// must know ("knowledge controller NAME TEXT", and "knowledge controller-on-local-estimates NAME TEXT"
+// where an estimator that makes each robot's own estimate changes it; controllerKnowledgeText) and the
+// estimators that make them ("local-estimates estimator NAME").
 std::string parameterCatalogText();
 
 // Defaults -> --config file -> flags -> --set (in order). Throws InputError for unknown flags,
