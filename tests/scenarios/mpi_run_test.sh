@@ -26,7 +26,7 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 failures=0
 fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
-ok() { echo "ok: $*"; }
+ok() { echo "ok ($SECONDS s): $*"; }
 field() { python3 -c 'import json,sys; d=json.load(open(sys.argv[1]))
 for k in sys.argv[2].split("."): d=d[k]
 print(d)' "$1" "$2" 2>/dev/null; }
@@ -54,8 +54,10 @@ cmp -s "$work/threads/metrics.csv" "$work/ranks2/metrics.csv" && ok "2 ranks: me
 halo=$(field "$work/ranks2/summary.json" partition.across_ranks.halo_bytes_per_period)
 [[ $halo == \[*,*\] && $halo != *"[0,"* && $halo != *", 0]" ]] && ok "2 ranks: halo bytes a period $halo" \
   || fail "2 ranks: halo bytes a period '$halo'"
-[[ $(find "$work" -maxdepth 1 -newer "$work/threads/run.json" | wc -l) -eq 2 ]] \
-  || fail "a rank wrote outside rank 0's directory: $(ls "$work")"
+# Rank 1 writing too would take the directory's lock or leave a stale-* copy beside it.
+[[ $(ls "$work/ranks2") == "$(ls "$work/threads")" && -z $(ls -d "$work"/stale-* "$work"/*/stale-* 2> /dev/null) ]] \
+  && ok "2 ranks: the outputs of one run, written once ($(ls "$work/ranks2" | wc -l) files)" \
+  || fail "2 ranks: other outputs than the run on threads: $(ls "$work/ranks2") / $(ls "$work")"
 
 "${launch[@]}" -np 3 "$exe" "${run[@]}" --out "$work/ranks3" 2> "$work/ranks3.txt"; rc=$?
 [[ $rc -eq 0 && $(field "$work/ranks3/summary.json" final_positions_hash) == "$hash" ]] \
@@ -70,11 +72,11 @@ halo=$(field "$work/ranks2/summary.json" partition.across_ranks.halo_bytes_per_p
 # ---- a stop on one rank ends every rank -------------------------------------------------------
 # Rank 1 is started through a shell that records its pid; SIGTERM goes to it alone.
 long=(--quiet --physics-regions 4 --duration 60 --seed 5)
-"${launch[@]}" -np 1 "$exe" "${long[@]}" --out "$work/stop" : \
+timeout 120 "${launch[@]}" -np 1 "$exe" "${long[@]}" --out "$work/stop" : \
   -np 1 bash -c 'echo $$ > "$0"; exec "$@"' "$work/rank1.pid" "$exe" "${long[@]}" --out "$work/stop" \
   2> "$work/stop.txt" &
 mpirun_pid=$!
-for _ in $(seq 300); do [[ -s "$work/rank1.pid" && $(wc -l < "$work/stop/metrics.csv" 2>/dev/null || echo 0) -gt 3 ]] && break; sleep 0.1; done
+for _ in $(seq 300); do [[ -s "$work/rank1.pid" && $(wc -l 2> /dev/null < "$work/stop/metrics.csv" || echo 0) -gt 3 ]] && break; sleep 0.1; done
 start=$EPOCHREALTIME
 kill -TERM "$(cat "$work/rank1.pid")"
 wait "$mpirun_pid"; rc=$?
@@ -86,14 +88,11 @@ message=$(field "$work/stop/run.json" message)
   || fail "SIGTERM to rank 1: rc=$rc state $(field "$work/stop/run.json" state) message '$message': $(cat "$work/stop.txt")"
 
 # ---- a failure on rank 0 (its disk full) ends every rank ---------------------------------------
-# File size limit on rank 0 alone; MPI's shared-memory files are not written by the ranks (tcp).
-"${launch[@]}" --mca btl self,tcp -np 1 bash -c 'ulimit -f 64; trap "" XFSZ; exec "$@"' sh "$exe" "${long[@]}" --trajectory --out "$work/full" : \
+# File size limit on rank 0 alone (timeout: a hang fails, rc 124); MPI's shared-memory files are not written by the ranks (tcp).
+timeout 120 "${launch[@]}" --mca btl self,tcp -np 1 bash -c 'ulimit -f 64; trap "" XFSZ; exec "$@"' sh "$exe" "${long[@]}" --trajectory --out "$work/full" : \
   -np 1 "$exe" "${long[@]}" --trajectory --out "$work/full" 2> "$work/full.txt" &
 mpirun_pid=$!
-( sleep 60; kill -TERM "$mpirun_pid" 2> /dev/null ) &
-watchdog=$!
 wait "$mpirun_pid"; rc=$?
-kill "$watchdog" 2> /dev/null
 message=$(field "$work/full/run.json" message)
 [[ $rc -eq 1 && $(field "$work/full/run.json" state) == failed && $message == *trajectory.csv* ]] \
   && ok "rank 0's disk full: every rank stopped, exit 1, run.json: ${message:0:100}" \
