@@ -90,7 +90,7 @@ int World::robotCount() const { return static_cast<int>(impl_->robots.size()); }
 
 const WorldDescription& World::description() const { return impl_->description; }
 
-void World::step(const PointArray& forces_N, double substep_s, int substeps) {
+void World::step(const PointArray& forces_N, double substep_s, int substeps, const PhaseStopCheck* stop) {
   Impl& w = *impl_;
   const int n = robotCount();
   if (forces_N.rows() != n)
@@ -109,6 +109,7 @@ void World::step(const PointArray& forces_N, double substep_s, int substeps) {
   const double noise_per_gain = std::sqrt(2.0 * sigma / step_s);  // m/s
   const float h = static_cast<float>(step_s);
   for (int s = 0; s < substeps * parts; ++s) {
+    if (stop != nullptr && s > 0) stop->throwIfDue();  // one Box2D step of 10^5 small robots takes seconds
     for (int i = 0; i < n; ++i) {
       if (w.frozen[i]) continue;
       double fx = forces_N(i, 0);

@@ -129,7 +129,8 @@ class Box2dPlant final : public Plant {
         if (sub > 0) stop.throwIfDue();  // across ranks, a stop waits for the period's end (the ranks' meeting)
         trackerForces(velocity_targets_m_per_s, state, timer);
       }
-      world_->step(state.forces_N, substep_s_, 1);
+      if constexpr (std::is_same_v<WorldT, engine::World>) world_->step(state.forces_N, substep_s_, 1, &stop);
+      else world_->step(state.forces_N, substep_s_, 1);
       timer.elapsed(Stage::Physics);
     }
     if constexpr (std::is_same_v<WorldT, engine::PartitionedWorld>) world_->synchronise();

@@ -346,6 +346,37 @@ std::uint64_t runSeeded(std::uint64_t noise_seed) {
   return hashArray(tracked.world.positions());
 }
 
+// Issue 25 case 26: a substep of small robots is several Box2D steps, each seconds long at 10^5
+// bodies; a stop is answered after the one under way, not at the substep's end.
+TEST(WorldStop, AStopIsAnsweredBetweenTheBox2dStepsOfASubstep) {
+  WorldDescription d = sameRobots(2, 0.0003, 0.01);
+  d.robots.assign(2, RobotBody{0.0003, 0.01, 0.3, 0.1});
+  d.noise.sigma_m2_per_s = 0.002;
+  PointArray start(2, 2);
+  start << 0.3, 0.3, 0.7, 0.7;
+  const double substep_s = 0.005;
+  World stopped(d, start, 7), reference(d, start, 7);
+  const int parts = stopped.box2dStepsPerSubstep(substep_s);
+  ASSERT_GT(parts, 2);
+  const double box2d_step_s = substep_s / parts;
+  ASSERT_EQ(reference.box2dStepsPerSubstep(box2d_step_s), 1);
+  const PointArray forces = PointArray::Zero(2, 2);
+
+  stopRequest().store(2);
+  const PhaseStopCheck stop("the test's substep", 0.0);
+  EXPECT_THROW(stopped.step(forces, substep_s, 1, &stop), StopRequested);
+  stopRequest().store(0);
+  stopped.step(forces, substep_s, 0);  // no step: refreshes the positions from Box2D
+  reference.step(forces, box2d_step_s, 1);  // exactly one Box2D step, the same noise draws
+  EXPECT_EQ(hashArray(stopped.positions()), hashArray(reference.positions()));
+  EXPECT_NE(hashArray(stopped.positions()), hashArray(PointArray(start)));
+
+  World unstopped(d, start, 7);
+  unstopped.step(forces, substep_s, 1, &stop);  // no stop requested: the whole substep
+  reference.step(forces, box2d_step_s, parts - 1);
+  EXPECT_EQ(hashArray(unstopped.positions()), hashArray(reference.positions()));
+}
+
 TEST(WorldDeterminism, SameSeedSamePositionsBitForBit) {
   const std::uint64_t a = runSeeded(42);
   EXPECT_EQ(a, runSeeded(42));

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <swarm/common/rng.hpp>
+#include <swarm/common/stop.hpp>
 #include <swarm/engine/world_description.hpp>
 
 #include <cstdint>
@@ -32,8 +33,10 @@ class World {
   // Advances substeps physics steps of substep_s each. forces_N (N x 2) is held constant over
   // them; actuator noise is drawn fresh every substep. Positions and velocities are refreshed
   // afterwards, in bulk; contact stats (of the last step, whenever asked) when contacts() is
-  // next called.
-  void step(const PointArray& forces_N, double substep_s, int substeps);
+  // next called. stop, if given, is asked between the Box2D steps of a substep (small robots take
+  // several, box2dStepsPerSubstep); a StopRequested thrown there leaves the world mid-substep, so it
+  // is only for a run that ends.
+  void step(const PointArray& forces_N, double substep_s, int substeps, const PhaseStopCheck* stop = nullptr);
 
   const PointArray& positions() const;    // m
   const PointArray& velocities() const;   // m/s
