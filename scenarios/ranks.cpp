@@ -126,39 +126,34 @@ int RankMeetings::meet(const Status& mine) {
   return 0;
 }
 
+// A meeting with this rank's stop (signal_number, else the process's stop request, if any); a
+// failure decided there is rethrown.
+int RankMeetings::meetAndDecide(Status mine, int signal_number) {
+  if (signal_number == 0) signal_number = stopRequest().load();
+  if (signal_number != 0) {
+    mine.kind = Status::Stopped;
+    mine.signal_number = signal_number;
+  }
+  const int decided = meet(mine);
+  if (decided < 0) std::rethrow_exception(outcome_);
+  return decided;
+}
+
 int RankMeetings::start(std::uint64_t config_fingerprint) {
   if (started_ || over_) throw ContractError("RankMeetings::start: the ranks met already");
   Status mine;
   mine.fingerprint = config_fingerprint;
-  if (const int s = stopRequest().load(); s != 0) {
-    mine.kind = Status::Stopped;
-    mine.signal_number = s;
-  }
-  const int decided = meet(mine);
-  if (decided < 0) std::rethrow_exception(outcome_);
-  return decided;
+  return meetAndDecide(mine, 0);
 }
 
 int RankMeetings::period() {
   if (!started_ || over_) throw ContractError("RankMeetings::period: the run has not started or is over");
-  Status mine;
-  if (const int s = stopRequest().load(); s != 0) {
-    mine.kind = Status::Stopped;
-    mine.signal_number = s;
-  }
-  const int decided = meet(mine);
-  if (decided < 0) std::rethrow_exception(outcome_);
-  return decided;
+  return meetAndDecide(Status{}, 0);
 }
 
 int RankMeetings::stopped(int signal_number) {
   if (over_) throw ContractError("RankMeetings::stopped: the run is over");
-  Status mine;
-  mine.kind = Status::Stopped;
-  mine.signal_number = signal_number;
-  const int decided = meet(mine);
-  if (decided < 0) std::rethrow_exception(outcome_);
-  return decided;
+  return meetAndDecide(Status{}, signal_number);
 }
 
 std::exception_ptr RankMeetings::settle(std::exception_ptr error) {

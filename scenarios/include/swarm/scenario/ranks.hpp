@@ -56,6 +56,7 @@ class RankMeetings {
  private:
   struct Status;
   int meet(const Status& mine);
+  int meetAndDecide(Status mine, int signal_number);
 
   engine::StripExchange& exchange_;
   bool over_ = false;
