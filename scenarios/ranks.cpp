@@ -39,15 +39,6 @@ T get(const engine::Bytes& bytes, std::size_t& at, std::size_t end) {
 
 }  // namespace
 
-struct RankMeetings::Status {
-  enum Kind : std::int32_t { Going = 0, Stopped = 1, PeerFailed = 2, Failed = 3 };
-  Kind kind = Going;
-  std::int32_t exit_code = 0;  // a failure's: 1 runtime, 2 bad input
-  std::int32_t signal_number = 0;
-  std::uint64_t fingerprint = 0;  // the meeting after setup
-  std::string message;
-};
-
 namespace {
 
 struct Decision {
@@ -65,8 +56,10 @@ struct Decision {
 // rank that failed of its own (before one that only saw a peer fail), else a configuration that is
 // not rank 0's, else the first stopped rank's signal.
 int RankMeetings::meet(const Status& mine) {
-  engine::Bytes out, all;
-  std::vector<std::size_t> offsets;
+  engine::Bytes& out = sent_;
+  engine::Bytes& all = received_;
+  std::vector<std::size_t>& offsets = offsets_;
+  out.clear();
   put(out, static_cast<std::int32_t>(mine.kind));
   put(out, mine.exit_code);
   put(out, mine.signal_number);
@@ -75,7 +68,8 @@ int RankMeetings::meet(const Status& mine) {
   out.resize(header + mine.message.size());
   if (!mine.message.empty()) std::memcpy(out.data() + header, mine.message.data(), mine.message.size());
   exchange_.allgather(out, all, offsets);
-  std::vector<Status> statuses(static_cast<std::size_t>(ranks()));
+  std::vector<Status>& statuses = statuses_;  // buffers kept between meetings: one a period
+  statuses.resize(static_cast<std::size_t>(ranks()));
   for (int r = 0; r < ranks(); ++r) {
     std::size_t at = offsets[r];
     Status& s = statuses[r];

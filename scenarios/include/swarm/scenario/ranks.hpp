@@ -19,6 +19,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace swarm::scenario {
 
@@ -54,7 +55,14 @@ class RankMeetings {
   int stopRank() const { return stop_rank_; }  // the rank whose signal ended it
 
  private:
-  struct Status;
+  struct Status {
+    enum Kind : std::int32_t { Going = 0, Stopped = 1, PeerFailed = 2, Failed = 3 };
+    Kind kind = Going;
+    std::int32_t exit_code = 0;  // a failure's: 1 runtime, 2 bad input
+    std::int32_t signal_number = 0;
+    std::uint64_t fingerprint = 0;  // the meeting after setup
+    std::string message;
+  };
   int meet(const Status& mine);
   int meetAndDecide(Status mine, int signal_number);
 
@@ -63,6 +71,9 @@ class RankMeetings {
   bool started_ = false;
   int stop_rank_ = -1;
   std::exception_ptr outcome_;  // what a failure meeting decided
+  engine::Bytes sent_, received_;
+  std::vector<std::size_t> offsets_;
+  std::vector<Status> statuses_;
 };
 
 // The meetings of this process's run across ranks, or null (one process).
