@@ -206,14 +206,15 @@ int launcherRankCount() {
   return 1;
 }
 
-void forgetLauncherEnvironment() {
-  std::vector<std::string> names;
+std::vector<std::string> environmentWithoutLauncher() {
+  std::vector<std::string> kept;
   for (char** entry = environ; *entry != nullptr; ++entry) {
     const std::string item(*entry);
-    for (const char* prefix : {"OMPI_", "PMIX_", "PMI_"})
-      if (item.rfind(prefix, 0) == 0) names.push_back(item.substr(0, item.find('=')));
+    bool launcher = false;
+    for (const char* prefix : {"OMPI_", "PMIX_", "PMI_"}) launcher = launcher || item.rfind(prefix, 0) == 0;
+    if (!launcher) kept.push_back(item);
   }
-  for (const std::string& name : names) ::unsetenv(name.c_str());
+  return kept;
 }
 
 void setRankLauncher(RankLauncher launcher) { g_launcher = launcher; }

@@ -6,7 +6,6 @@
 #include <swarm/common/types.hpp>
 #include <swarm/scenario/batch.hpp>
 #include <swarm/scenario/outputs.hpp>
-#include <swarm/scenario/ranks.hpp>
 #include <swarm/scenario/run.hpp>
 #include <swarm/scenario/run_directory.hpp>
 
@@ -232,9 +231,6 @@ int main(int argc, char** argv) {
     MPI_Init(&argc, &argv);
     MPI_Comm_rank(MPI_COMM_WORLD, &rank);
     MPI_Comm_size(MPI_COMM_WORLD, &ranks);
-    // The runs this rank starts are processes of their own, not ranks of this job: without the
-    // launcher's variables a scenario program runs alone (scenarios/ranks.hpp).
-    sc::forgetLauncherEnvironment();
   }
 #endif
   int code = 0;

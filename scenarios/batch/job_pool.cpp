@@ -5,6 +5,7 @@
 #include "batch_internal.hpp"
 
 #include <swarm/scenario/outputs.hpp>
+#include <swarm/scenario/ranks.hpp>
 #include <swarm/scenario/run.hpp>
 #include <swarm/scenario/run_directory.hpp>
 
@@ -90,6 +91,10 @@ pid_t spawnChild(const std::string& executable, const std::vector<std::string>& 
   std::vector<char*> argv{const_cast<char*>(executable.c_str())};
   for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
   argv.push_back(nullptr);
+  const std::vector<std::string> environment = environmentWithoutLauncher();  // a run of its own under mpirun
+  std::vector<char*> envp;
+  for (const auto& e : environment) envp.push_back(const_cast<char*>(e.c_str()));
+  envp.push_back(nullptr);
   const std::string exec_failed = "cannot execute " + executable + "\n";
   const pid_t parent = ::getpid();
   const pid_t pid = ::fork();
@@ -107,7 +112,7 @@ pid_t spawnChild(const std::string& executable, const std::vector<std::string>& 
     sigset_t none;
     sigemptyset(&none);
     ::sigprocmask(SIG_SETMASK, &none, nullptr);
-    ::execv(executable.c_str(), argv.data());
+    ::execve(executable.c_str(), argv.data(), envp.data());
     [[maybe_unused]] const ssize_t ignored = ::write(STDERR_FILENO, exec_failed.data(), exec_failed.size());
     ::_exit(127);
   }

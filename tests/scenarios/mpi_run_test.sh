@@ -111,5 +111,14 @@ message=$(field "$work/full/run.json" message)
 [[ $rc -eq 2 && $(grep -c "plant 'ideal' runs in one process" "$work/ideal.txt") -eq 1 ]] \
   && ok "plant ideal on 2 ranks: refused, exit 2" || fail "ideal on 2 ranks rc=$rc: $(cat "$work/ideal.txt")"
 
+# ---- a batch tool under mpirun starts runs of their own ------------------------------------------
+# Two robustness processes (not an MPI program: each rank runs all of it, into its own directory);
+# the scenario runs they start must not take themselves for ranks of the job.
+"${launch[@]}" -np 2 bash -c 'exec "$1" --seeds 1 --duration 0.2 --set robots=64 --out "$2/rob$OMPI_COMM_WORLD_RANK"' \
+  sh "$bin/robustness" "$work" > "$work/rob.txt" 2>&1; rc=$?
+[[ $rc -eq 0 && $(field "$work/rob0/run.json" state) == complete && $(field "$work/rob1/run.json" state) == complete ]] \
+  && ok "robustness on 2 ranks of mpirun: its runs are one-process runs" \
+  || fail "robustness under mpirun rc=$rc: $(grep -v warning "$work/rob.txt" | head -5)"
+
 [[ $failures -eq 0 ]] && echo "mpi_run_test: all passed" || echo "mpi_run_test: $failures failed"
 exit $((failures > 0))

@@ -120,9 +120,10 @@ int runScenarioOnRanks(const ScenarioDefinition& definition, int argc, char** ar
 
 // The ranks a launcher says this process is one of (OMPI_COMM_WORLD_SIZE, PMI_SIZE), 1 if none.
 int launcherRankCount();
-// Removes the launcher's variables from this process's environment, so that the scenario
-// processes a batch tool under mpirun starts are runs of their own, not ranks of its job.
-void forgetLauncherEnvironment();
+// This process's environment ("NAME=value" entries) without the launcher's variables (OMPI_*,
+// PMIX_*, PMI_*): the scenario processes a batch tool under mpirun starts get it, so that each is a
+// run of its own, not a rank of the batch's job.
+std::vector<std::string> environmentWithoutLauncher();
 
 using RankLauncher = std::unique_ptr<engine::StripExchange> (*)(int& argc, char**& argv);
 // Set at start-up by the MPI build (scenarios/mpi/mpi_ranks.cpp, linked into the scenario programs).
