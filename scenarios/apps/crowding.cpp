@@ -5,6 +5,7 @@
 #include <swarm/common/files.hpp>
 #include <swarm/scenario/model.hpp>
 #include <swarm/scenario/outputs.hpp>
+#include <swarm/scenario/ranks.hpp>
 #include <swarm/scenario/recorder.hpp>
 #include <swarm/scenario/run.hpp>
 #include <swarm/scenario/run_directory.hpp>
@@ -25,6 +26,11 @@ std::string number(const std::string& summary, const char* key) {
 }
 
 int run(const ScenarioDefinition& definition, int argc, char** argv) {
+  if (const int ranks = launcherRankCount(); ranks > 1)  // each rank would run both runs into one directory
+    throw swarm::InputError("started as one of " + std::to_string(ranks) +
+                            " MPI ranks: crowding's two runs and their comparison run in one process; for a run "
+                            "across ranks, run transport under mpirun with crowding's parameters (radius = 0.01, "
+                            "mass = 0.04, duration = 20, feasible-target = false or true, --physics-regions K)");
   const std::atomic<int>* stop_signal = installStopSignalHandlers(true);
   const ParsedCommandLine parsed = parseCommandLine(definition, argc, argv);
   if (parsed.exit_now) {

@@ -111,6 +111,11 @@ message=$(field "$work/full/run.json" message)
 [[ $rc -eq 2 && $(grep -c "plant 'ideal' runs in one process" "$work/ideal.txt") -eq 1 ]] \
   && ok "plant ideal on 2 ranks: refused, exit 2" || fail "ideal on 2 ranks rc=$rc: $(cat "$work/ideal.txt")"
 
+"${launch[@]}" -np 2 "$bin/crowding" --quiet --duration 0.2 --out "$work/crowding" 2> "$work/crowding.txt"; rc=$?
+[[ $rc -eq 2 && $(grep -c "crowding's two runs and their comparison run in one process" "$work/crowding.txt") -eq 2 \
+   && ! -e "$work/crowding/compare.md" ]] \
+  && ok "crowding on 2 ranks: refused by name, nothing written" || fail "crowding on 2 ranks rc=$rc: $(grep -v warning "$work/crowding.txt" | head -3)"
+
 # ---- a batch tool under mpirun starts runs of their own ------------------------------------------
 # Two robustness processes (not an MPI program: each rank runs all of it, into its own directory);
 # the scenario runs they start must not take themselves for ranks of the job.
