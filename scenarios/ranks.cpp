@@ -280,8 +280,10 @@ RunRanksScope::RunRanksScope(int& argc, char**& argv) {
   if (count <= 1) return;
   if (g_launcher == nullptr)
     throw InputError("started as one of " + std::to_string(count) +
-                     " ranks (mpirun), but this build has no MPI (SWARM_WITH_MPI=OFF, or no libopenmpi-dev when it "
-                     "was configured): run it without mpirun, or rebuild with MPI");
+                     " ranks (mpirun), but this program has no MPI: swarmfield was built without it (SWARM_WITH_MPI=OFF, "
+                     "or no libopenmpi-dev when it was configured), or this is a program of one's own built against "
+                     "the installed package, which runs in one process. Run it without mpirun, or use a scenario "
+                     "program of an MPI build");
   exchange_ = g_launcher(argc, argv);
   if (exchange_ == nullptr || exchange_->ranks() <= 1) return;
   meetings_ = std::make_unique<RankMeetings>(*exchange_);
