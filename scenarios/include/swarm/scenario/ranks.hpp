@@ -23,7 +23,7 @@
 
 namespace swarm::scenario {
 
-class ScenarioConfig;
+struct ScenarioConfig;
 struct ScenarioDefinition;
 
 // Another rank failed: its rank and message (exit code 1; an InputError is rethrown as one).
